@@ -1,0 +1,35 @@
+cmake_minimum_required(VERSION 3.25)
+project(kitepower VERSION 0.1.0 DESCRIPTION "Kite-powered rocking-arm system simulator" LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(KITE_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(KITE_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
+
+# Dependencies: Debian packages only (see the Makefile's install step).
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 2.1 REQUIRED)
+find_package(OpenMP REQUIRED)
+
+# Warnings for the project's own targets.
+add_library(kite_warnings INTERFACE)
+add_library(kite::warnings ALIAS kite_warnings)
+target_compile_options(kite_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion -Wnon-virtual-dtor
+  -Wold-style-cast -Wcast-align -Woverloaded-virtual -Wnull-dereference -Wdouble-promotion
+  $<$<BOOL:${KITE_WARNINGS_AS_ERRORS}>:-Werror>)
+
+add_subdirectory(core)
+add_subdirectory(studies)
+
+if(KITE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

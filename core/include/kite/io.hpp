@@ -1,0 +1,29 @@
+// Output files that appear whole or not at all.
+#pragma once
+
+#include <string>
+
+namespace kite {
+
+// Writes to a temporary file beside `path` and renames it over `path` on commit(), so a
+// reader never sees a partial file and a failed run leaves no file behind. The
+// constructor opens the temporary file, so an unwritable destination is reported (as an
+// InputError) before any work is done.
+class AtomicFile {
+public:
+    explicit AtomicFile(std::string path);
+    ~AtomicFile();
+    AtomicFile(const AtomicFile&) = delete;
+    AtomicFile& operator=(const AtomicFile&) = delete;
+
+    const std::string& path() const { return path_; }
+    // Replaces the destination with `content`. Throws std::runtime_error on failure.
+    void commit(const std::string& content);
+
+private:
+    std::string path_;
+    std::string tmp_;
+    bool committed_ = false;
+};
+
+}  // namespace kite

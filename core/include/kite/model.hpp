@@ -1,0 +1,175 @@
+// The equations of motion (MODEL.md sections 1-4), as pure functions of the parameters,
+// the continuous state and the discrete mode. Nothing here changes the mode: only the
+// event handler in simulate.cpp does (DESIGN.md, principle 1).
+#pragma once
+
+#include "kite/params.hpp"
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace kite {
+
+// Continuous state: the five states of the paper (Eqs. 3, 9, 10/11, 16, 17) followed by
+// five running integrals that the cycle averages are taken from. Integrating the
+// averages with the same RK4 steps as the state makes them as accurate as the state
+// (fourth order), which the energy check of Eqs. 25-27 needs.
+enum StateIndex : int {
+    TH = 0,   // theta, arm angle, rad
+    OM,       // omega, arm angular velocity, rad/s
+    PHI,      // phi, tether angle, rad
+    V2A,      // kite velocity normal to the tether relative to A, m/s
+    OMF,      // omegaF, flywheel angular velocity, rad/s
+    Q_OMF,    // integral of omegaF dt
+    Q_V,      // integral of the wind at the kite dt
+    Q_PK,     // integral of the tether power at A dt
+    Q_PHI,    // integral of phi dt
+    Q_ENG,    // integral of the engaged indicator dt (time engaged)
+    N_STATE
+};
+inline constexpr int kDynamicStates = 5;
+using State = Eigen::Matrix<double, N_STATE, 1>;
+
+// Discrete mode: the sprag clutch and the angle-of-attack schedule (Table 1).
+struct Mode {
+    bool engaged = true;         // power configuration: omegaF = n omega
+    bool flywheel_held = false;  // idle flywheel stopped at omegaF = 0 (it never turns backwards)
+    bool descent_target = false; // schedule target: alpha_dsc (true) or alpha_asc (false)
+    double ramp_t0 = 0.0;        // start of the current linear shift, s
+    double ramp_from = 0.0;      // alpha at ramp_t0, rad
+    double ramp_to = 0.0;        // target alpha, rad
+};
+
+// Parameters plus the constants derived from them, computed once per evaluation so that
+// the right-hand side does no repeated work and no checks.
+struct Model {
+    Params p;
+    double n;           // gear ratio omegaF/omega when engaged
+    double IAD;         // arm inertia in use
+    double mK;          // kite mass WK/g
+    double cl_slope;    // a0 / (1 + a0/(pi AR)), Eq. 5
+    double k_induced;   // 1/(pi AR e0), Eq. 6
+    double inv_I_idle;  // 1/IAD
+    double inv_I_eng;   // 1/(IAD + n^2 IF)
+    double load_torque; // WLOAD RF
+    double weight_moment; // (RD/2) WDB - (RA/2) WBA - WCTR RCTR, times cos(theta) in Eq. 10
+    double spring;      // K RC^2: spring moment per radian, x = RC (theta - theta_K0)
+    double half_rho_A;  // 0.5 rho AK
+
+    explicit Model(const Params& params)
+        : p(params),
+          n(gear_ratio(params)),
+          IAD(params.IAD_from_eq14 ? iad_eq14(params) : params.IAD),
+          mK(params.WK / params.g),
+          cl_slope(params.a0 / (1.0 + params.a0 / (std::numbers::pi * params.AR))),
+          k_induced(1.0 / (std::numbers::pi * params.AR * params.e0)),
+          inv_I_idle(1.0 / IAD),
+          inv_I_eng(1.0 / (IAD + n * n * params.IF)),
+          load_torque(params.WLOAD * params.RF),
+          weight_moment(0.5 * params.RD * params.WDB - 0.5 * params.RA * params.WBA - params.WCTR * params.RCTR),
+          spring(params.K * params.RC * params.RC),
+          half_rho_A(0.5 * params.rho * params.AK) {}
+
+    // Geometric angle of attack at time t: linear shift over tAOA from ramp_from to
+    // ramp_to, then constant. The ramp's ends are stop times of the integrator.
+    double alpha(const Mode& m, double t) const {
+        const double s = t - m.ramp_t0;
+        if (s >= p.tAOA) return m.ramp_to;
+        return m.ramp_from + (m.ramp_to - m.ramp_from) * (s / p.tAOA);
+    }
+
+    // Wind at height z (Eq. 2), zero at and below the ground.
+    double wind(double z) const { return z > 0.0 ? p.V0 * std::pow(z / p.z0, 1.0 / 7.0) : 0.0; }
+};
+
+// What the right-hand side computes on the way, for events, metrics and traces.
+struct Aux {
+    double V;      // wind at the kite, m/s
+    double VA;     // speed of point A, m/s
+    double V1, V2; // absolute kite velocity along / normal to the tether (Eqs. 18-19)
+    double VKx, VKz; // absolute kite velocity, horizontal / vertical
+    double VR;     // relative wind speed (Eq. 22)
+    double gamma;  // relative wind angle below the horizontal (Eq. 23), rad
+    double alpha;  // geometric angle of attack, rad
+    double alpha_eff; // alpha - gamma, rad
+    double CL, CD; // Eqs. 5-6
+    double FLK, FDK; // Eqs. 7-8
+    double Ft;     // tether tension (Eq. 4), N
+    double M;      // moment about B without the chain (Eq. 10), N m
+    double FC;     // chain force carried by the clutch when engaged, N (0 when idle)
+    double PK;     // tether power at A, Ft VA sin(phi - theta), W
+};
+
+// The right-hand side dx/dt = f(t, x; mode). Returns the auxiliary quantities.
+inline Aux evaluate(const Model& m, const Mode& mode, double t, const State& x, State& dx) {
+    const Params& p = m.p;
+    Aux a;
+    const double th = x[TH], om = x[OM], ph = x[PHI], v2a = x[V2A];
+    const double s_pt = std::sin(ph - th), c_pt = std::cos(ph - th);
+    const double s_ph = std::sin(ph), c_ph = std::cos(ph);
+
+    // Kinematics (Eqs. 17-21). V1A = 0: the tether has a fixed length.
+    a.VA = p.RA * om;
+    a.V1 = a.VA * s_pt;
+    a.V2 = a.VA * c_pt + v2a;
+    a.VKx = a.V1 * c_ph - a.V2 * s_ph;
+    a.VKz = a.V1 * s_ph + a.V2 * c_ph;
+
+    // Wind at the kite (Eq. 2) and the relative wind (Eqs. 22-23).
+    a.V = m.wind(p.Lt * s_ph);
+    const double wx = a.V - a.VKx;   // relative wind, horizontal (downwind positive)
+    const double wz = -a.VKz;        // relative wind, vertical
+    a.VR = std::sqrt(wx * wx + wz * wz);
+    a.gamma = std::atan2(a.VKz, wx);
+    const double c_g = a.VR > 0.0 ? wx / a.VR : 1.0;
+    const double s_g = a.VR > 0.0 ? a.VKz / a.VR : 0.0;
+
+    // Aerodynamics (Eqs. 5-8).
+    a.alpha = m.alpha(mode, t);
+    a.alpha_eff = a.alpha - a.gamma;
+    a.CL = m.cl_slope * (a.alpha_eff - p.alpha_L0);
+    a.CD = p.CD0 + a.CL * a.CL * m.k_induced;
+    const double q = m.half_rho_A * a.VR * a.VR;
+    a.FLK = q * a.CL;
+    a.FDK = q * a.CD;
+
+    // Kite normal to the tether (Eq. 3) and the tension along it (Eq. 4), with V1A = 0.
+    const double s_pg = s_ph * c_g + c_ph * s_g;  // sin(phi + gamma)
+    const double c_pg = c_ph * c_g - s_ph * s_g;  // cos(phi + gamma)
+    const double dv2a = (-a.FDK * s_pg + a.FLK * c_pg - p.WK * c_ph) / m.mK;
+    a.Ft = a.FDK * c_pg + a.FLK * s_pg - p.WK * s_ph + m.mK * v2a * v2a / p.Lt;
+
+    // Moment about B (Eq. 10) without the chain force.
+    a.M = a.Ft * p.RA * s_pt - m.spring * (th - p.theta_K0) + m.weight_moment * std::cos(th);
+    a.PK = a.Ft * a.VA * s_pt;
+
+    double dom, domf;
+    if (mode.engaged) {
+        // Eqs. 10-13 with FC eliminated: (IAD + n^2 IF) domega/dt = M - n WLOAD RF.
+        dom = (a.M - m.n * m.load_torque) * m.inv_I_eng;
+        domf = m.n * dom;
+        a.FC = (m.n / p.RC) * (p.IF * m.n * dom + m.load_torque);
+    } else {
+        // Idle: IAD domega/dt = M; IF domegaF/dt = -WLOAD RF (Eq. 16) until the flywheel stops.
+        dom = a.M * m.inv_I_idle;
+        domf = mode.flywheel_held ? 0.0 : -m.load_torque / p.IF;
+        a.FC = 0.0;
+    }
+
+    dx[TH] = om;
+    dx[OM] = dom;
+    dx[PHI] = v2a / p.Lt;  // Eq. 9
+    dx[V2A] = dv2a;
+    dx[OMF] = domf;
+    dx[Q_OMF] = x[OMF];
+    dx[Q_V] = a.V;
+    dx[Q_PK] = a.PK;
+    dx[Q_PHI] = ph;
+    dx[Q_ENG] = mode.engaged ? 1.0 : 0.0;
+    return a;
+}
+
+}  // namespace kite

@@ -1,0 +1,251 @@
+#include "kite/params.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+namespace kite {
+
+namespace {
+
+constexpr double inf = std::numeric_limits<double>::infinity();
+
+// The one list of parameters. Ranges are in interface units (degrees for angles). They
+// bound what the model can be trusted with, not what the paper used: a sweep or an
+// optimiser may go well past the baseline, but not to values that make no physical
+// sense (negative lengths, zero masses).
+constexpr std::array kRegistry{
+    // Kite and aerodynamics
+    ParamInfo{"AK", &Params::AK, Kind::real, "m^2", 0, 1000, true, "kite", "kite planform area"},
+    ParamInfo{"AR", &Params::AR, Kind::real, "-", 0.5, 30, false, "kite", "kite aspect ratio b/c"},
+    ParamInfo{"a0", &Params::a0, Kind::real, "1/rad", 0, 10, true, "kite", "airfoil lift-curve slope (thin airfoil: 2 pi)"},
+    ParamInfo{"alpha_L0", &Params::alpha_L0, Kind::angle, "deg", -30, 30, false, "kite", "zero-lift angle of attack (negative: cambered)"},
+    ParamInfo{"CD0", &Params::CD0, Kind::real, "-", 0, 2, false, "kite", "parasitic drag coefficient"},
+    ParamInfo{"e0", &Params::e0, Kind::real, "-", 0, 1, true, "kite", "Oswald efficiency factor"},
+    ParamInfo{"WK", &Params::WK, Kind::real, "N", 0, 1e5, true, "kite", "kite weight"},
+    ParamInfo{"Re", &Params::Re, Kind::real, "-", 0, 1e9, true, "kite", "Reynolds number (informative: not used by the model)"},
+    // Tether, wind, air
+    ParamInfo{"Lt", &Params::Lt, Kind::real, "m", 1, 1e4, false, "tether", "tether length (straight, rigid)"},
+    ParamInfo{"V0", &Params::V0, Kind::real, "m/s", 0, 40, true, "wind", "wind speed at the reference height z0"},
+    ParamInfo{"z0", &Params::z0, Kind::real, "m", 0, 1000, true, "wind", "reference height of V0 (1/7 power law, Eq. 2)"},
+    ParamInfo{"rho", &Params::rho, Kind::real, "kg/m^3", 0, 10, true, "wind", "air density"},
+    ParamInfo{"g", &Params::g, Kind::real, "m/s^2", 0, 100, true, "wind", "gravitational acceleration"},
+    // Rocking arm
+    ParamInfo{"RA", &Params::RA, Kind::real, "m", 0, 100, true, "arm", "arm half-length, pivot B to tether point A"},
+    ParamInfo{"RD", &Params::RD, Kind::real, "m", 0, 100, true, "arm", "arm half-length, pivot B to end D"},
+    ParamInfo{"RC", &Params::RC, Kind::real, "m", 0, 100, true, "arm", "radius of the chain arc C"},
+    ParamInfo{"RCTR", &Params::RCTR, Kind::real, "m", 0, 100, false, "arm", "radius of the counterweight (A side)"},
+    ParamInfo{"WBA", &Params::WBA, Kind::real, "N", 0, 1e5, false, "arm", "weight of arm half BA"},
+    ParamInfo{"WDB", &Params::WDB, Kind::real, "N", 0, 1e5, false, "arm", "weight of arm half DB"},
+    ParamInfo{"WCTR", &Params::WCTR, Kind::real, "N", 0, 1e5, false, "arm", "counterweight"},
+    ParamInfo{"K", &Params::K, Kind::real, "N/m", 0, 1e6, false, "arm", "retraction spring stiffness"},
+    ParamInfo{"theta_K0", &Params::theta_K0, Kind::angle, "deg", -90, 90, false, "arm", "arm angle at which the spring is relaxed"},
+    ParamInfo{"IAD", &Params::IAD, Kind::real, "kg m^2", 0, 1e7, true, "arm", "arm moment of inertia about B (Eq. 14 unless set)"},
+    // Gears, flywheel, load
+    ParamInfo{"RG", &Params::RG, Kind::real, "m", 0, 10, true, "flywheel", "radius of gear G"},
+    ParamInfo{"RG2", &Params::RG2, Kind::real, "m", 0, 10, true, "flywheel", "radius of gear G2"},
+    ParamInfo{"RFG", &Params::RFG, Kind::real, "m", 0, 10, true, "flywheel", "radius of the flywheel gear FG"},
+    ParamInfo{"RF", &Params::RF, Kind::real, "m", 0, 10, true, "flywheel", "radius of the load rope on the flywheel"},
+    ParamInfo{"IF", &Params::IF, Kind::real, "kg m^2", 0, 1e5, true, "flywheel", "flywheel moment of inertia"},
+    ParamInfo{"WF", &Params::WF, Kind::real, "N", 0, 1e5, false, "flywheel", "flywheel weight (informative: IF is used)"},
+    ParamInfo{"WLOAD", &Params::WLOAD, Kind::real, "N", 0, 1e5, false, "flywheel", "load weight (stands in for the generator)"},
+    // Angle-of-attack schedule
+    ParamInfo{"alpha_asc", &Params::alpha_asc, Kind::angle, "deg", -90, 90, false, "schedule", "geometric angle of attack in ascent"},
+    ParamInfo{"alpha_dsc", &Params::alpha_dsc, Kind::angle, "deg", -90, 90, false, "schedule", "geometric angle of attack in descent"},
+    ParamInfo{"theta_asc", &Params::theta_asc, Kind::angle, "deg", -89, 89, false, "schedule", "arm angle, falling, that starts the shift to alpha_asc"},
+    ParamInfo{"theta_dsc", &Params::theta_dsc, Kind::angle, "deg", -89, 89, false, "schedule", "arm angle, rising, that starts the shift to alpha_dsc"},
+    ParamInfo{"tAOA", &Params::tAOA, Kind::real, "s", 0, 100, false, "schedule", "duration of each linear angle-of-attack shift (0: a step)"},
+    // Initial state
+    ParamInfo{"theta0", &Params::theta0, Kind::angle, "deg", -89, 89, false, "initial", "initial arm angle"},
+    ParamInfo{"omega0", &Params::omega0, Kind::real, "rad/s", -100, 100, false, "initial", "initial arm angular velocity"},
+    ParamInfo{"phi0", &Params::phi0, Kind::angle, "deg", 0, 179, true, "initial", "initial tether angle"},
+    ParamInfo{"V2A0", &Params::V2A0, Kind::real, "m/s", -100, 100, false, "initial", "initial kite velocity normal to the tether, relative to A"},
+    ParamInfo{"omegaF0", &Params::omegaF0, Kind::real, "rad/s", 0, 1e4, false, "initial", "initial flywheel angular velocity"},
+    // Solver
+    ParamInfo{"dt", &Params::dt, Kind::real, "s", 1e-5, 0.05, false, "solver", "RK4 time step"},
+    ParamInfo{"t_discard", &Params::t_discard, Kind::real, "s", 0, 1e5, false, "solver", "paper method: initial transient discarded"},
+    ParamInfo{"paper_cycles", &Params::paper_cycles, Kind::integer, "-", 1, 1e5, false, "solver", "paper method: number of whole cycles averaged"},
+    ParamInfo{"orbit_rtol", &Params::orbit_rtol, Kind::real, "-", 1e-14, 1e-2, false, "solver", "converged method: relative tolerance on the periodic orbit"},
+    ParamInfo{"t_max", &Params::t_max, Kind::real, "s", 0, 1e6, true, "solver", "simulated time limit"},
+};
+
+std::string lower(std::string_view s) {
+    std::string out(s);
+    std::transform(out.begin(), out.end(), out.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    return out;
+}
+
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+    std::vector<std::size_t> row(b.size() + 1);
+    for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i) {
+        std::size_t diag = row[0];
+        row[0] = i;
+        for (std::size_t j = 1; j <= b.size(); ++j) {
+            const std::size_t up = row[j];
+            row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
+            diag = up;
+        }
+    }
+    return row[b.size()];
+}
+
+std::string format_number(double v) {
+    std::ostringstream s;
+    s.precision(12);
+    s << v;
+    return s.str();
+}
+
+[[noreturn]] void unknown_name(std::string_view name, std::string_view source) {
+    std::string msg = std::string(source) + ": unknown parameter '" + std::string(name) + "'";
+    const auto near = close_matches(name);
+    if (!near.empty()) {
+        msg += "; did you mean ";
+        for (std::size_t i = 0; i < near.size(); ++i) msg += (i ? ", " : "") + near[i];
+        msg += "?";
+    }
+    msg += " ('kite params' lists them all)";
+    throw InputError(msg);
+}
+
+}  // namespace
+
+double iad_eq14(const Params& p) {
+    const double WDA = p.WBA + p.WDB;
+    return (1.0 / 12.0) * (WDA / p.g) * (2.0 * p.RA) * (2.0 * p.RA) + (p.WCTR / p.g) * p.RCTR * p.RCTR;
+}
+
+double gear_ratio(const Params& p) { return (p.RC / p.RG) * (p.RG2 / p.RFG); }
+
+std::span<const ParamInfo> registry() { return kRegistry; }
+
+const ParamInfo* find_param(std::string_view name) {
+    for (const auto& info : kRegistry)
+        if (info.name == name) return &info;
+    return nullptr;
+}
+
+std::vector<std::string> close_matches(std::string_view name) {
+    const std::string key = lower(name);
+    std::vector<std::pair<std::size_t, std::string>> scored;
+    for (const auto& info : kRegistry) {
+        const std::string cand = lower(info.name);
+        std::size_t d = edit_distance(key, cand);
+        // A name that contains the other (WLOAD for "LOAD") is as close as one typo.
+        if (d > 1 && key.size() >= 2 && (cand.find(key) != std::string::npos || key.find(cand) != std::string::npos))
+            d = 1;
+        const std::size_t limit = std::max<std::size_t>(1, std::min<std::size_t>(3, key.size() / 3 + 1));
+        if (d <= limit) scored.emplace_back(d, std::string(info.name));
+    }
+    std::stable_sort(scored.begin(), scored.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    std::vector<std::string> out;
+    for (std::size_t i = 0; i < scored.size() && i < 5; ++i) out.push_back(scored[i].second);
+    return out;
+}
+
+std::string range_text(const ParamInfo& info) {
+    const auto bound = [](double v) { return std::isinf(v) ? std::string(v < 0 ? "-inf" : "inf") : format_number(v); };
+    return std::string(info.min_open ? "(" : "[") + bound(info.min) + ", " + bound(info.max) + "]";
+}
+
+double get_user(const Params& p, const ParamInfo& info) {
+    if (info.member == &Params::IAD && p.IAD_from_eq14) return iad_eq14(p);
+    const double v = p.*info.member;
+    return info.kind == Kind::angle ? v / deg : v;
+}
+
+void set_user(Params& p, const ParamInfo& info, double value, std::string_view source) {
+    const std::string where = std::string(source) + ": " + std::string(info.name) + " = " + format_number(value);
+    if (!std::isfinite(value)) throw InputError(std::string(source) + ": " + std::string(info.name) + " must be a finite number");
+    const bool below = info.min_open ? value <= info.min : value < info.min;
+    if (below || value > info.max)
+        throw InputError(where + " is out of range; allowed " + range_text(info) + " " + std::string(info.unit));
+    if (info.kind == Kind::integer && value != std::floor(value))
+        throw InputError(where + " must be a whole number");
+    p.*info.member = info.kind == Kind::angle ? value * deg : value;
+    if (info.member == &Params::IAD) p.IAD_from_eq14 = false;
+}
+
+void set_user(Params& p, std::string_view name, double value, std::string_view source) {
+    const ParamInfo* info = find_param(name);
+    if (!info) unknown_name(name, source);
+    set_user(p, *info, value, source);
+}
+
+void apply_assignment(Params& p, std::string_view assignment) {
+    const std::string source = "--set " + std::string(assignment);
+    const auto eq = assignment.find('=');
+    if (eq == std::string_view::npos || eq == 0)
+        throw InputError(source + ": expected NAME=VALUE, for example --set WLOAD=90");
+    const std::string_view name = assignment.substr(0, eq);
+    const std::string value_text(assignment.substr(eq + 1));
+    const ParamInfo* info = find_param(name);
+    if (!info) unknown_name(name, "--set");
+    // Whole text must be a number: "80N" or "" is an error, not 80 or 0.
+    const char* first = value_text.data();
+    const char* last = first + value_text.size();
+    double value = 0.0;
+    const auto [ptr, ec] = std::from_chars(first, last, value);
+    if (value_text.empty() || ec != std::errc() || ptr != last)
+        throw InputError("--set " + std::string(name) + ": '" + value_text + "' is not a number; expected a value in " +
+                         range_text(*info) + " " + std::string(info->unit));
+    set_user(p, *info, value, "--set");
+}
+
+void apply_json(Params& p, const nlohmann::json& j, std::string_view source) {
+    if (!j.is_object())
+        throw InputError(std::string(source) + ": expected a JSON object of parameters {\"NAME\": number, ...}, got " +
+                         j.type_name());
+    for (const auto& [key, value] : j.items()) {
+        const ParamInfo* info = find_param(key);
+        if (!info) unknown_name(key, source);
+        if (!value.is_number())
+            throw InputError(std::string(source) + ": " + key + " must be a number in " + std::string(info->unit) +
+                             ", got " + value.type_name() + " " + value.dump());
+        set_user(p, *info, value.get<double>(), source);
+    }
+}
+
+void apply_file(Params& p, const std::string& path) {
+    std::ifstream in(path);
+    if (!in) throw InputError(path + ": cannot open the parameter file for reading");
+    nlohmann::json j;
+    try {
+        j = nlohmann::json::parse(in);
+    } catch (const nlohmann::json::parse_error& e) {
+        // nlohmann's message is "[json.exception.parse_error.101] parse error at line L, column C: ..."
+        std::string what = e.what();
+        const auto at = what.find("parse error");
+        throw InputError(path + ": malformed JSON: " + (at == std::string::npos ? what : what.substr(at)));
+    }
+    apply_json(p, j, path);
+}
+
+void finalize(Params& p, std::string_view source) {
+    const std::string src(source);
+    if (p.IAD_from_eq14) p.IAD = iad_eq14(p);
+    if (!(p.IAD > 0.0)) throw InputError(src + ": IAD from Eq. 14 is not positive; set WBA, WDB, WCTR or IAD");
+    if (!(p.theta_asc < p.theta_dsc))
+        throw InputError(src + ": theta_asc = " + format_number(p.theta_asc / deg) + " deg must be below theta_dsc = " +
+                         format_number(p.theta_dsc / deg) + " deg (the shift to descent is triggered above the shift to ascent)");
+    const double n = gear_ratio(p);
+    if (n * p.omega0 > p.omegaF0)
+        throw InputError(src + ": initial state has gear G overrunning the flywheel (n*omega0 = " +
+                         format_number(n * p.omega0) + " > omegaF0 = " + format_number(p.omegaF0) +
+                         " rad/s, n = " + format_number(n) + "); the sprag clutch would already have engaged");
+}
+
+nlohmann::ordered_json to_json(const Params& p) {
+    nlohmann::ordered_json j = nlohmann::ordered_json::object();
+    for (const auto& info : kRegistry) j[std::string(info.name)] = get_user(p, info);
+    return j;
+}
+
+}  // namespace kite

@@ -1,0 +1,17 @@
+find_package(Catch2 2.13 REQUIRED)
+include(Catch)
+
+add_library(kite_test_main OBJECT test_main.cpp)
+target_link_libraries(kite_test_main PUBLIC Catch2::Catch2)
+
+add_executable(kite_tests
+  test_params.cpp
+  test_model.cpp
+  test_simulate.cpp
+  test_cli.cpp)
+target_link_libraries(kite_tests PRIVATE kite_test_main kite::core Catch2::Catch2 kite::warnings)
+target_compile_definitions(kite_tests PRIVATE
+  KITE_EXE="$<TARGET_FILE:kite>"
+  KITE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(kite_tests kite)
+catch_discover_tests(kite_tests)
