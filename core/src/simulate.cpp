@@ -70,6 +70,8 @@ const std::vector<std::string_view>& metric_names() {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// Smallest arm swing (max - min, rad) that counts as an oscillation.
+constexpr double kMinSwing = 1e-6;
 
 // Events (DESIGN.md principle 4). Each event function is signed so that the event fires
 // when it crosses zero upward, from below zero to zero or above.
@@ -116,7 +118,7 @@ class Integrator {
 public:
     explicit Integrator(const Model& m) : m_(m) {}
 
-    double t = 0.0;
+    Clock clock;              // simulated time
     State x = State::Zero();
     State f = State::Zero();  // f(t, x) in the current mode: k1 of the next step
     Aux a{};                  // auxiliary quantities at (t, x)
@@ -124,7 +126,7 @@ public:
 
     void start() {
         const Params& p = m_.p;
-        t = 0.0;
+        clock = Clock{};
         x.setZero();
         x[TH] = p.theta0;
         x[OM] = p.omega0;
@@ -132,8 +134,7 @@ public:
         x[V2A] = p.V2A0;
         x[OMF] = p.omegaF0;
         mode = Mode{};
-        mode.ramp_t0 = -kInf;  // no shift in progress: alpha = alpha_asc
-        mode.ramp_from = mode.ramp_to = p.alpha_asc;
+        mode.ramp_from = mode.ramp_to = p.alpha_asc;  // no shift in progress
         mode.descent_target = false;
         // finalize() guarantees n omega0 <= omegaF0: equal means gear G and G2 turn
         // together, so the clutch starts engaged (the paper's start: both at rest).
@@ -155,14 +156,11 @@ public:
     // One step of at most dt, shortened to the next stop time (a ramp end or `t_stop`);
     // if an event occurs inside, the step ends exactly there. Returns the events fired.
     EventMask step(double t_stop) {
-        const double ramp_end = mode.ramp_t0 + m_.p.tAOA;
-        double stop = t_stop;
-        if (ramp_end > t && ramp_end < stop) stop = ramp_end;
-        double h = m_.p.dt;
-        bool to_stop = false;
-        if (t + h >= stop) {
-            h = stop - t;
-            to_stop = true;
+        double h = std::min(m_.p.dt, t_stop - t());
+        if (mode.ramping()) {
+            // A remainder below 1e-14 s is rounding of a ramp end already reached.
+            const double to_ramp_end = m_.p.tAOA - t_ramp();
+            if (to_ramp_end > 1e-14 && to_ramp_end < h) h = to_ramp_end;
         }
 
         std::array<double, N_EVENTS> g0{};
@@ -176,10 +174,10 @@ public:
 
         State x1, f1;
         rk4(h, x1);
-        Aux a1 = evaluate(m_, mode, t + h, x1, f1);
+        Aux a1 = evaluate(m_, mode, t_ramp() + h, x1, f1);
         const EventMask crossed = crossings(active, g0, x1, a1);
         if (!crossed) {
-            t = to_stop ? stop : t + h;
+            clock.advance(h);
             x = x1;
             f = f1;
             a = a1;
@@ -194,26 +192,30 @@ public:
             h = locate(id, g0[e], h, x1, f1, a1);
         }
         const EventMask fired = crossings(active, g0, x1, a1);
-        t += h;
+        clock.advance(h);
         x = x1;
         apply_events(fired);
         refresh();
         return fired;
     }
 
-    void refresh() { a = evaluate(m_, mode, t, x, f); }
+    void refresh() { a = evaluate(m_, mode, t_ramp(), x, f); }
+    double t() const { return clock.value(); }
+    // Time since the current angle-of-attack shift started.
+    double t_ramp() const { return clock.since(mode.ramp_start); }
 
 private:
     const Model& m_;
 
     void rk4(double h, State& out) const {
+        const double s = t_ramp();
         State k2, k3, k4, tmp;
         tmp = x + (0.5 * h) * f;
-        evaluate(m_, mode, t + 0.5 * h, tmp, k2);
+        evaluate(m_, mode, s + 0.5 * h, tmp, k2);
         tmp = x + (0.5 * h) * k2;
-        evaluate(m_, mode, t + 0.5 * h, tmp, k3);
+        evaluate(m_, mode, s + 0.5 * h, tmp, k3);
         tmp = x + h * k3;
-        evaluate(m_, mode, t + h, tmp, k4);
+        evaluate(m_, mode, s + h, tmp, k4);
         out = x + (h / 6.0) * (f + 2.0 * (k2 + k3) + k4);
     }
 
@@ -231,7 +233,10 @@ private:
     // is placed on the RK4 solution itself, so locating it costs no accuracy. Returns the
     // right end of the final bracket (where the event has crossed) and its state.
     double locate(EventId id, double g_lo, double h_hi, State& x_hi, State& f_hi, Aux& a_hi) const {
-        constexpr double kTimeTol = 1e-13;  // s; far below the RK4 error at any allowed dt
+        // s. Event times must be exact to rounding, not just small: an error that changes
+        // from cycle to cycle is noise in the return map and keeps a tight orbit
+        // tolerance from being met (1e-13 s here already stalls orbit_rtol = 1e-13).
+        constexpr double kTimeTol = 1e-15;
         double lo = 0.0, hi = h_hi;
         double G_lo = g_lo, G_hi = event_value(id, m_, x_hi, a_hi);
         int side = 0;
@@ -240,7 +245,7 @@ private:
             double c = hi - G_hi * (hi - lo) / (G_hi - G_lo);
             if (!(c > lo && c < hi)) c = 0.5 * (lo + hi);
             rk4(c, xc);
-            const Aux ac = evaluate(m_, mode, t + c, xc, fc);
+            const Aux ac = evaluate(m_, mode, t_ramp() + c, xc, fc);
             const double Gc = event_value(id, m_, xc, ac);
             if (Gc >= 0.0) {
                 hi = c;
@@ -276,9 +281,9 @@ private:
         }
         if (fired & (bit(EV_AOA_DESCENT) | bit(EV_AOA_ASCENT))) {
             const bool to_descent = (fired & bit(EV_AOA_DESCENT)) != 0;
-            mode.ramp_from = m_.alpha(mode, t);  // from the alpha in force at this instant
+            mode.ramp_from = m_.alpha(mode, t_ramp());  // from the alpha in force at this instant
             mode.ramp_to = to_descent ? p.alpha_dsc : p.alpha_asc;
-            mode.ramp_t0 = t;
+            mode.ramp_start = clock;
             mode.descent_target = to_descent;
         }
     }
@@ -309,7 +314,7 @@ struct Recorder {
         VR_max = std::max(VR_max, a.VR);
         if (!trace) return;
         TraceRow r{};
-        r.t = in.t;
+        r.t = in.t();
         r.theta = x[TH];
         r.omega = x[OM];
         r.omegaG = p.RC * x[OM] / p.RG;  // Eq. 12
@@ -350,30 +355,39 @@ std::string fmt(double v, int precision = 6) {
 std::optional<Failure> check_state(const Integrator& in) {
     const State& x = in.x;
     if (!x.allFinite() || !std::isfinite(in.a.Ft))
-        return Failure{Status::non_finite, "the state became non-finite at t = " + fmt(in.t) + " s"};
+        return Failure{Status::non_finite, "the state became non-finite at t = " + fmt(in.t()) + " s"};
     if (x[PHI] <= 0.0 || x[PHI] >= std::numbers::pi)
         return Failure{Status::kite_out_of_range,
-                       "the kite reached the ground: tether angle " + fmt(x[PHI] / deg) + " deg at t = " + fmt(in.t) + " s"};
+                       "the kite reached the ground: tether angle " + fmt(x[PHI] / deg) + " deg at t = " + fmt(in.t()) + " s"};
     if (std::abs(x[TH]) >= 0.5 * std::numbers::pi)
         return Failure{Status::arm_out_of_range,
-                       "the rocking arm passed vertical: arm angle " + fmt(x[TH] / deg) + " deg at t = " + fmt(in.t) + " s"};
+                       "the rocking arm passed vertical: arm angle " + fmt(x[TH] / deg) + " deg at t = " + fmt(in.t()) + " s"};
     return std::nullopt;
 }
 
 // Steps until the arm passes its next minimum (EV_ARM_MIN fired), recording each step if
 // `rec` is given. Returns a failure, or nullopt at the minimum.
 std::optional<Failure> to_next_minimum(Integrator& in, double t_limit, Recorder* rec) {
-    const double t_enter = in.t;
+    const double t_enter = in.t();
+    double th_max = in.x[TH];
     for (;;) {
-        if (in.t >= t_limit)
+        if (in.t() >= t_limit)
             return Failure{Status::not_converged, "the time limit t_max = " + fmt(t_limit) + " s was reached"};
-        if (in.t - t_enter > kNoOscillationSeconds)
+        if (in.t() - t_enter > kNoOscillationSeconds)
             return Failure{Status::no_oscillation, "the arm reached no new minimum within " +
-                                                       fmt(kNoOscillationSeconds) + " s (t = " + fmt(in.t) + " s)"};
+                                                       fmt(kNoOscillationSeconds) + " s (t = " + fmt(in.t()) + " s)"};
         const EventMask fired = in.step(t_limit);
         if (auto bad = check_state(in)) return bad;
         if (rec) rec->sample(in);
-        if (fired & bit(EV_ARM_MIN)) return std::nullopt;
+        th_max = std::max(th_max, in.x[TH]);
+        if (fired & bit(EV_ARM_MIN)) {
+            // A minimum without a swing before it is the arm at rest, where omega crosses
+            // zero only by rounding: an equilibrium, not a cycle.
+            if (th_max - in.x[TH] < kMinSwing)
+                return Failure{Status::no_oscillation, "the arm came to rest at " + fmt(in.x[TH] / deg) +
+                                                           " deg (t = " + fmt(in.t()) + " s)"};
+            return std::nullopt;
+        }
     }
 }
 
@@ -448,21 +462,22 @@ double section_distance(const State& a, const State& b, double Ta, double Tb) {
 Result run_converged(const Model& m, Integrator& in, std::vector<TraceRow>* trace) {
     const Params& p = m.p;
     // The first minimum ends the start-up transient's first swing; cycles start there.
-    if (auto bad = to_next_minimum(in, p.t_max, nullptr)) return fail(*bad, in.t);
+    if (auto bad = to_next_minimum(in, p.t_max, nullptr)) return fail(*bad, in.t());
     reset_integrals(in.x);
     State prev = in.x;
-    double t_prev = in.t, T_prev = 0.0;
+    Clock t_prev = in.clock;
+    double T_prev = 0.0;
     std::deque<double> ratios;  // successive distance ratios: the return map's contraction
     double d_prev = 0.0, residual = kInf;
     int n_min = 1;
     for (;;) {
         if (auto bad = to_next_minimum(in, p.t_max, nullptr)) {
-            Result r = fail(*bad, in.t);
+            Result r = fail(*bad, in.t());
             if (std::isfinite(residual)) r.metrics.set("orbit_residual", residual);
             return r;
         }
         ++n_min;
-        const double T = in.t - t_prev;
+        const double T = in.clock.since(t_prev);
         if (n_min >= 3) {
             const double d = section_distance(in.x, prev, T, T_prev);
             if (d_prev > 0.0) {
@@ -482,7 +497,7 @@ Result run_converged(const Model& m, Integrator& in, std::vector<TraceRow>* trac
             }
         }
         prev = in.x;
-        t_prev = in.t;
+        t_prev = in.clock;
         T_prev = T;
         reset_integrals(in.x);
     }
@@ -491,13 +506,13 @@ Result run_converged(const Model& m, Integrator& in, std::vector<TraceRow>* trac
     reset_integrals(in.x);
     Recorder rec{m, trace};
     rec.sample(in);
-    const double t0 = in.t;
-    if (auto bad = to_next_minimum(in, kInf, &rec)) return fail(*bad, in.t);
+    const Clock t0 = in.clock;
+    if (auto bad = to_next_minimum(in, kInf, &rec)) return fail(*bad, in.t());
     Sums sums;
-    sums.add(in.t - t0, in.x);
+    sums.add(in.clock.since(t0), in.x);
     Result r;
     r.status = Status::converged;
-    r.metrics = cycle_metrics(m, sums, rec, in.t);
+    r.metrics = cycle_metrics(m, sums, rec, in.t());
     r.metrics.set("orbit_residual", residual);
     return r;
 }
@@ -506,21 +521,21 @@ Result run_paper(const Model& m, Integrator& in, std::vector<TraceRow>* trace) {
     const Params& p = m.p;
     // Discard t_discard seconds, then start at the next arm minimum.
     do {
-        if (auto bad = to_next_minimum(in, p.t_max, nullptr)) return fail(*bad, in.t);
-    } while (in.t < p.t_discard);
+        if (auto bad = to_next_minimum(in, p.t_max, nullptr)) return fail(*bad, in.t());
+    } while (in.t() < p.t_discard);
     reset_integrals(in.x);
     Recorder rec{m, trace};
     rec.sample(in);
     Sums sums;
     for (int k = 0; k < static_cast<int>(p.paper_cycles); ++k) {
-        const double t0 = in.t;
-        if (auto bad = to_next_minimum(in, p.t_max, &rec)) return fail(*bad, in.t);
-        sums.add(in.t - t0, in.x);
+        const Clock t0 = in.clock;
+        if (auto bad = to_next_minimum(in, p.t_max, &rec)) return fail(*bad, in.t());
+        sums.add(in.clock.since(t0), in.x);
         reset_integrals(in.x);
     }
     Result r;
     r.status = Status::completed;
-    r.metrics = cycle_metrics(m, sums, rec, in.t);
+    r.metrics = cycle_metrics(m, sums, rec, in.t());
     return r;
 }
 

@@ -33,14 +33,33 @@ enum StateIndex : int {
 inline constexpr int kDynamicStates = 5;
 using State = Eigen::Matrix<double, N_STATE, 1>;
 
+// Simulated time as an unevaluated sum hi + lo (two-sum), so that a long run of small
+// steps keeps its clock exact: a plain `t += h` at t ~ 1000 s rounds every step and
+// drifts by about 1e-9 s per cycle, which shows up in the period and the cycle averages.
+struct Clock {
+    double hi = 0.0;
+    double lo = 0.0;
+    void advance(double h) {
+        const double s = hi + h;
+        const double b = s - hi;
+        lo += (hi - (s - b)) + (h - b);
+        hi = s + lo;
+        lo -= hi - s;
+    }
+    double value() const { return hi + lo; }
+    // Seconds from `earlier` to this clock, to full precision.
+    double since(const Clock& earlier) const { return (hi - earlier.hi) + (lo - earlier.lo); }
+};
+
 // Discrete mode: the sprag clutch and the angle-of-attack schedule (Table 1).
 struct Mode {
     bool engaged = true;         // power configuration: omegaF = n omega
     bool flywheel_held = false;  // idle flywheel stopped at omegaF = 0 (it never turns backwards)
     bool descent_target = false; // schedule target: alpha_dsc (true) or alpha_asc (false)
-    double ramp_t0 = 0.0;        // start of the current linear shift, s
-    double ramp_from = 0.0;      // alpha at ramp_t0, rad
+    Clock ramp_start;            // when the current linear shift started
+    double ramp_from = 0.0;      // alpha at ramp_start, rad
     double ramp_to = 0.0;        // target alpha, rad
+    bool ramping() const { return ramp_from != ramp_to; }
 };
 
 // Parameters plus the constants derived from them, computed once per evaluation so that
@@ -73,10 +92,10 @@ struct Model {
           spring(params.K * params.RC * params.RC),
           half_rho_A(0.5 * params.rho * params.AK) {}
 
-    // Geometric angle of attack at time t: linear shift over tAOA from ramp_from to
-    // ramp_to, then constant. The ramp's ends are stop times of the integrator.
-    double alpha(const Mode& m, double t) const {
-        const double s = t - m.ramp_t0;
+    // Geometric angle of attack `s` seconds after the current shift started: linear over
+    // tAOA from ramp_from to ramp_to, then constant. The ramp's ends are stop times of
+    // the integrator, so no step straddles the kink.
+    double alpha(const Mode& m, double s) const {
         if (s >= p.tAOA) return m.ramp_to;
         return m.ramp_from + (m.ramp_to - m.ramp_from) * (s / p.tAOA);
     }
@@ -103,8 +122,10 @@ struct Aux {
     double PK;     // tether power at A, Ft VA sin(phi - theta), W
 };
 
-// The right-hand side dx/dt = f(t, x; mode). Returns the auxiliary quantities.
-inline Aux evaluate(const Model& m, const Mode& mode, double t, const State& x, State& dx) {
+// The right-hand side dx/dt = f(t, x; mode). Its only explicit time dependence is the
+// angle-of-attack shift, so it takes `t_ramp`, the time since the current shift started.
+// Returns the auxiliary quantities.
+inline Aux evaluate(const Model& m, const Mode& mode, double t_ramp, const State& x, State& dx) {
     const Params& p = m.p;
     Aux a;
     const double th = x[TH], om = x[OM], ph = x[PHI], v2a = x[V2A];
@@ -128,7 +149,7 @@ inline Aux evaluate(const Model& m, const Mode& mode, double t, const State& x, 
     const double s_g = a.VR > 0.0 ? a.VKz / a.VR : 0.0;
 
     // Aerodynamics (Eqs. 5-8).
-    a.alpha = m.alpha(mode, t);
+    a.alpha = m.alpha(mode, t_ramp);
     a.alpha_eff = a.alpha - a.gamma;
     a.CL = m.cl_slope * (a.alpha_eff - p.alpha_L0);
     a.CD = p.CD0 + a.CL * a.CL * m.k_induced;

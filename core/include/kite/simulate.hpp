@@ -26,7 +26,7 @@ enum class Status {
     converged,          // converged method: the periodic orbit met orbit_rtol
     completed,          // paper method: the procedure ran to its end (no convergence claim)
     not_converged,      // t_max reached first
-    no_oscillation,     // the arm stopped oscillating (no arm minimum for kNoOscillationSeconds)
+    no_oscillation,     // the arm came to rest, or reached no new minimum for kNoOscillationSeconds
     kite_out_of_range,  // tether angle left (0, 180) deg: the kite reached the ground
     arm_out_of_range,   // arm angle reached +-90 deg: past vertical
     non_finite,         // the state became NaN or infinite
