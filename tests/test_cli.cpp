@@ -1,1 +1,145 @@
+// The `kite` program end to end: output, exit statuses and error messages.
 #include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Run {
+    int status;
+    std::string out, err;
+};
+
+std::string slurp(const fs::path& p) {
+    std::ifstream in(p);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+// Runs `kite ARGS` in a fresh scratch directory, capturing stdout, stderr and the exit status.
+Run kite(const std::string& args, const fs::path& dir) {
+    const std::string cmd = "cd '" + dir.string() + "' && '" KITE_EXE "' " + args + " > out.txt 2> err.txt";
+    const int raw = std::system(cmd.c_str());
+    return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(dir / "out.txt"), slurp(dir / "err.txt")};
+}
+
+fs::path scratch(const std::string& name) {
+    const fs::path d = fs::temp_directory_path() / ("kite_cli_" + name + "_" + std::to_string(::getpid()));
+    fs::remove_all(d);
+    fs::create_directories(d);
+    return d;
+}
+
+int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+
+}  // namespace
+
+TEST_CASE("kite simulate prints the result and writes --output and --trace") {
+    const auto d = scratch("ok");
+    const Run r = kite("simulate --method paper --set WLOAD=75 --output res.json --trace tr.csv", d);
+    REQUIRE(r.status == 0);
+    const auto j = nlohmann::json::parse(r.out);
+    CHECK(j["method"] == "paper");
+    CHECK(j["status"] == "completed");
+    CHECK(j["parameters"]["WLOAD"] == 75.0);
+    CHECK(j["parameters"]["alpha_asc"] == Approx(20.0));  // degrees at the interface
+    CHECK(j["metrics"]["power_W"].get<double>() > 0.0);
+    CHECK(slurp(d / "res.json") == r.out);
+    const std::string csv = slurp(d / "tr.csv");
+    CHECK(csv.rfind("t_s,theta_deg", 0) == 0);
+    CHECK(lines(csv) > 15 * 1000);
+    CHECK(r.err.empty());
+}
+
+TEST_CASE("A parameter file and --set combine, the last --set winning") {
+    const auto d = scratch("file");
+    std::ofstream(d / "p.json") << R"({"WLOAD": 60, "V0": 7})";
+    const Run r = kite("simulate p.json --set WLOAD=65 --set WLOAD=70 --method paper", d);
+    REQUIRE(r.status == 0);
+    const auto j = nlohmann::json::parse(r.out);
+    CHECK(j["parameters"]["WLOAD"] == 70.0);
+    CHECK(j["parameters"]["V0"] == 7.0);
+}
+
+TEST_CASE("Bad input: one line on stderr, exit status 2, nothing written") {
+    const auto d = scratch("bad");
+    std::ofstream(d / "malformed.json") << "{\"WLOAD\": 80,,}";
+    std::ofstream(d / "unknown.json") << R"({"WLAOD": 80})";
+    struct Case {
+        const char* args;
+        std::vector<const char*> says;
+    };
+    const Case cases[] = {
+        {"simulate --set WLAOD=90", {"unknown parameter 'WLAOD'", "WLOAD"}},
+        {"simulate --set WLOAD=-5", {"WLOAD", "-5", "[0, 100000]"}},
+        {"simulate --set WLOAD=heavy", {"WLOAD", "not a number"}},
+        {"simulate malformed.json", {"malformed.json", "malformed JSON", "line 1"}},
+        {"simulate unknown.json", {"unknown.json", "WLAOD", "WLOAD"}},
+        {"simulate missing.json", {"missing.json", "cannot open"}},
+        {"simulate --method fast", {"--method", "paper", "converged"}},
+        {"simulate --set theta_asc=40", {"theta_asc", "theta_dsc"}},
+        {"simulate --trace no/such/dir/tr.csv", {"no/such/dir/tr.csv", "cannot write"}},
+        {"simulate --bogus", {"--bogus"}},
+        {"frobnicate", {"unknown command 'frobnicate'", "simulate", "params"}},
+    };
+    for (const auto& c : cases) {
+        INFO(c.args);
+        const Run r = kite(std::string(c.args) + " --output out.json", d);
+        CHECK(r.status == 2);
+        CHECK(lines(r.err) == 1);
+        for (const char* s : c.says) CHECK_THAT(r.err, Catch::Contains(s));
+        CHECK(r.out.empty());
+        CHECK(!fs::exists(d / "out.json"));
+    }
+    const Run r = kite("simulate --output no/such/dir/out.json", d);
+    CHECK(r.status == 2);
+    CHECK_THAT(r.err, Catch::Contains("no/such/dir/out.json") && Catch::Contains("cannot write"));
+    // No temporary files are left behind either.
+    for (const auto& e : fs::directory_iterator(d)) CHECK(e.path().string().find(".tmp.") == std::string::npos);
+}
+
+TEST_CASE("A run that leaves the model's valid range: exit status 3, status and message in the JSON") {
+    const auto d = scratch("fail");
+    const Run r = kite("simulate --set WK=5000 --output res.json --trace tr.csv", d);
+    CHECK(r.status == 3);
+    const auto j = nlohmann::json::parse(r.out);
+    CHECK(j["status"] == "arm_out_of_range");
+    CHECK(j["message"].get<std::string>().find("vertical") != std::string::npos);
+    CHECK(!j["metrics"].contains("power_W"));
+    CHECK(j["metrics"].contains("simulated_s"));
+    CHECK(slurp(d / "res.json") == r.out);
+    CHECK(!fs::exists(d / "tr.csv"));
+    CHECK_THAT(r.err, Catch::Contains("arm_out_of_range"));
+}
+
+TEST_CASE("Help and the parameter listing") {
+    const auto d = scratch("help");
+    const Run h = kite("--help", d);
+    CHECK(h.status == 0);
+    CHECK_THAT(h.out, Catch::Contains("simulate") && Catch::Contains("params") && Catch::Contains("Exit status"));
+    const Run hs = kite("simulate --help", d);
+    CHECK(hs.status == 0);
+    CHECK_THAT(hs.out, Catch::Contains("--set") && Catch::Contains("--method") && Catch::Contains("--trace") &&
+                           Catch::Contains("--output"));
+    const Run p = kite("params", d);
+    CHECK(p.status == 0);
+    CHECK_THAT(p.out, Catch::Contains("WLOAD") && Catch::Contains("alpha_L0") && Catch::Contains("deg"));
+    const Run pj = kite("params --json", d);
+    REQUIRE(pj.status == 0);
+    const auto j = nlohmann::json::parse(pj.out);
+    REQUIRE(j.is_array());
+    bool found = false;
+    for (const auto& e : j)
+        if (e["name"] == "IAD") found = e["default"].get<double>() > 244.1 && e["default"].get<double>() < 244.3;
+    CHECK(found);
+}

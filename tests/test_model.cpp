@@ -1,1 +1,172 @@
+// The model's formulas (MODEL.md sections 1-4) against hand calculations.
+#include "kite/model.hpp"
+
 #include <catch2/catch.hpp>
+
+#include <cmath>
+
+using kite::deg;
+using kite::Mode;
+using kite::Model;
+using kite::Params;
+using kite::State;
+
+namespace {
+
+State rest_state(double theta, double phi) {
+    State x = State::Zero();
+    x[kite::TH] = theta;
+    x[kite::PHI] = phi;
+    return x;
+}
+
+}  // namespace
+
+TEST_CASE("Wind profile (Eq. 2) gives the paper's <V> at its tether angle") {
+    // The paper's <V> is a cycle average at a mean tether angle near 68 deg (Fig. 7 caption).
+    const double z = 375.0 * std::sin(68.0 * deg);
+    const double expected[] = {8.31, 9.96, 11.6};
+    const double V0[] = {5.0, 6.0, 7.0};
+    for (int i = 0; i < 3; ++i) {
+        Params p;
+        p.V0 = V0[i];
+        const Model m(p);
+        CHECK(m.wind(z) == Approx(expected[i]).margin(0.03));
+    }
+    const Model m{Params{}};
+    CHECK(m.wind(10.0) == Approx(6.0));  // V0 at z0
+    CHECK(m.wind(0.0) == 0.0);
+    CHECK(m.wind(-5.0) == 0.0);
+}
+
+TEST_CASE("Derived constants of the baseline") {
+    const Model m{Params{}};
+    CHECK(m.n == Approx(100.0));
+    CHECK(m.IAD == Approx(244.2).margin(0.05));
+    CHECK(m.mK == Approx(55.0 / 9.81));
+    CHECK(m.cl_slope == Approx(2.0 * M_PI / 1.5));  // a0 / (1 + a0/(pi AR)) with AR = 4
+}
+
+TEST_CASE("Lift, drag and tension of a kite at rest (Eqs. 4-8)") {
+    const Params p;
+    const Model m(p);
+    Mode mode;
+    mode.ramp_from = mode.ramp_to = p.alpha_asc;
+    const double phi = 70.0 * deg, theta = -25.0 * deg;
+    State dx;
+    const auto a = kite::evaluate(m, mode, 0.0, rest_state(theta, phi), dx);
+
+    // At rest the relative wind is the wind: gamma = 0, alpha_eff = alpha = 20 deg.
+    const double V = 6.0 * std::pow(375.0 * std::sin(phi) / 10.0, 1.0 / 7.0);
+    CHECK(a.VR == Approx(V));
+    CHECK(a.gamma == Approx(0.0).margin(1e-15));
+    CHECK(a.alpha_eff == Approx(20.0 * deg));
+    const double CL = 2.0 * M_PI * (24.0 * deg) / (1.0 + 2.0 * M_PI / (M_PI * 4.0));
+    const double CD = 0.1 + CL * CL / (M_PI * 4.0 * 0.9);
+    CHECK(a.CL == Approx(CL));
+    CHECK(a.CL == Approx(1.7546).margin(1e-4));
+    CHECK(a.CD == Approx(CD));
+    const double q = 0.5 * 1.21 * V * V * 25.0;
+    CHECK(a.FLK == Approx(q * CL));
+    CHECK(a.FDK == Approx(q * CD));
+    // Tension along the tether: drag and lift components minus weight (no motion).
+    CHECK(a.Ft == Approx(q * CD * std::cos(phi) + q * CL * std::sin(phi) - 55.0 * std::sin(phi)));
+    // Kite acceleration normal to the tether (Eq. 3).
+    CHECK(dx[kite::V2A] == Approx((-q * CD * std::sin(phi) + q * CL * std::cos(phi) - 55.0 * std::cos(phi)) / m.mK));
+}
+
+TEST_CASE("Relative wind of a moving kite matches the vector difference (Eqs. 18-23)") {
+    const Params p;
+    const Model m(p);
+    Mode mode;
+    mode.ramp_from = mode.ramp_to = p.alpha_asc;
+    const double theta = 10.0 * deg, phi = 65.0 * deg, omega = 0.8, v2a = -2.0;
+    State x = rest_state(theta, phi);
+    x[kite::OM] = omega;
+    x[kite::V2A] = v2a;
+    State dx;
+    const auto a = kite::evaluate(m, mode, 0.0, x, dx);
+
+    // Kite position r = RA (cos th, sin th) + Lt (cos phi, sin phi); its velocity is the
+    // derivative with dtheta/dt = omega and dphi/dt = V2A / Lt.
+    const double vx = -p.RA * std::sin(theta) * omega - p.Lt * std::sin(phi) * (v2a / p.Lt);
+    const double vz = p.RA * std::cos(theta) * omega + p.Lt * std::cos(phi) * (v2a / p.Lt);
+    CHECK(a.VKx == Approx(vx));
+    CHECK(a.VKz == Approx(vz));
+    const double V = m.wind(p.Lt * std::sin(phi));
+    CHECK(a.VR == Approx(std::hypot(V - vx, vz)));
+    // gamma: angle of the relative wind below the horizontal.
+    CHECK(a.gamma == Approx(std::atan2(vz, V - vx)));
+    CHECK(a.alpha_eff == Approx(p.alpha_asc - a.gamma));
+    CHECK(dx[kite::PHI] == Approx(v2a / p.Lt));
+    CHECK(dx[kite::TH] == omega);
+    CHECK(a.PK == Approx(a.Ft * p.RA * omega * std::sin(phi - theta)));
+}
+
+TEST_CASE("Engaged dynamics satisfy both moment balances (Eqs. 10-13)") {
+    const Params p;
+    const Model m(p);
+    Mode mode;
+    mode.engaged = true;
+    mode.ramp_from = mode.ramp_to = p.alpha_asc;
+    State x = rest_state(-5.0 * deg, 70.0 * deg);
+    x[kite::OM] = 0.7;
+    x[kite::OMF] = 70.0;
+    State dx;
+    const auto a = kite::evaluate(m, mode, 0.0, x, dx);
+    const double IAD = m.IAD;
+    // Arm: IAD domega/dt = M - FC RC. Flywheel: IF domegaF/dt = FC (RG/RG2) RFG - WLOAD RF.
+    CHECK(IAD * dx[kite::OM] == Approx(a.M - a.FC * p.RC));
+    CHECK(p.IF * dx[kite::OMF] == Approx(a.FC * (p.RG / p.RG2) * p.RFG - p.WLOAD * p.RF));
+    CHECK(dx[kite::OMF] == Approx(m.n * dx[kite::OM]));
+    // Eq. 10's moment, term by term.
+    const double th = x[kite::TH], ph = x[kite::PHI];
+    CHECK(a.M == Approx(a.Ft * p.RA * std::sin(ph - th) - p.K * p.RC * (th - p.theta_K0) * p.RC +
+                        0.5 * p.RD * p.WDB * std::cos(th) - 0.5 * p.RA * p.WBA * std::cos(th) -
+                        p.WCTR * p.RCTR * std::cos(th)));
+}
+
+TEST_CASE("Idle dynamics: the load decelerates the flywheel until it is held (Eq. 16)") {
+    const Params p;
+    const Model m(p);
+    Mode mode;
+    mode.engaged = false;
+    mode.ramp_from = mode.ramp_to = p.alpha_dsc;
+    State x = rest_state(20.0 * deg, 70.0 * deg);
+    x[kite::OMF] = 60.0;
+    State dx;
+    const auto a = kite::evaluate(m, mode, 0.0, x, dx);
+    CHECK(dx[kite::OMF] == Approx(-p.WLOAD * p.RF / p.IF));
+    CHECK(dx[kite::OM] == Approx(a.M / m.IAD));
+    CHECK(a.FC == 0.0);
+    CHECK(dx[kite::Q_ENG] == 0.0);
+    mode.flywheel_held = true;
+    kite::evaluate(m, mode, 0.0, x, dx);
+    CHECK(dx[kite::OMF] == 0.0);
+}
+
+TEST_CASE("Angle-of-attack shift is linear over tAOA, then holds") {
+    const Params p;
+    const Model m(p);
+    Mode mode;
+    mode.ramp_from = 20.0 * deg;
+    mode.ramp_to = -20.0 * deg;
+    CHECK(m.alpha(mode, 0.0) == Approx(20.0 * deg));
+    CHECK(m.alpha(mode, 0.125) == Approx(0.0).margin(1e-15));
+    CHECK(m.alpha(mode, 0.25) == Approx(-20.0 * deg));
+    CHECK(m.alpha(mode, 10.0) == Approx(-20.0 * deg));
+}
+
+TEST_CASE("The two-sum clock does not drift over many small steps") {
+    kite::Clock c;
+    double naive = 0.0;
+    const double h = 0.0003;
+    const long n = 4'000'000;  // 1200 s
+    for (long i = 0; i < n; ++i) {
+        c.advance(h);
+        naive += h;
+    }
+    const double exact = static_cast<double>(n) * h;  // one rounding
+    CHECK(std::abs(c.value() - exact) < 1e-12);
+    CHECK(std::abs(naive - exact) > 1e-9);  // what the plain sum would have lost
+}

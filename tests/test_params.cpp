@@ -1,1 +1,179 @@
+// The parameter registry: defaults, ranges, names, JSON and --set input, derived values.
+#include "kite/params.hpp"
+
 #include <catch2/catch.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <string>
+
+using kite::deg;
+using kite::InputError;
+using kite::Params;
+
+namespace {
+
+// The message an InputError carries, or "" if none was thrown.
+template <class F>
+std::string error_of(F&& f) {
+    try {
+        f();
+    } catch (const InputError& e) {
+        return e.what();
+    }
+    return "";
+}
+
+std::string write_temp(const std::string& name, const std::string& content) {
+    const std::string path = "kite_test_" + name;
+    std::ofstream(path) << content;
+    return path;
+}
+
+}  // namespace
+
+TEST_CASE("Table 2 defaults come through the registry in interface units") {
+    const Params p;
+    const auto user = [&](const char* name) { return kite::get_user(p, *kite::find_param(name)); };
+    CHECK(user("AK") == 25.0);
+    CHECK(user("Lt") == 375.0);
+    CHECK(user("WLOAD") == 80.0);
+    CHECK(user("WCTR") == 300.0);
+    CHECK(user("alpha_asc") == Approx(20.0));
+    CHECK(user("alpha_dsc") == Approx(-20.0));
+    CHECK(user("alpha_L0") == Approx(-4.0));
+    CHECK(user("theta_asc") == Approx(-25.0));
+    CHECK(user("theta_dsc") == Approx(25.0));
+    CHECK(user("phi0") == Approx(70.0));
+    CHECK(user("dt") == 0.002);
+    // Angles are radians inside.
+    CHECK(p.alpha_asc == Approx(20.0 * M_PI / 180.0));
+}
+
+TEST_CASE("Every registry entry is unique, documented and its default is in range") {
+    const Params p;
+    std::set<std::string> names;
+    for (const auto& info : kite::registry()) {
+        INFO(info.name);
+        CHECK(names.insert(std::string(info.name)).second);
+        CHECK(!info.unit.empty());
+        CHECK(!info.description.empty());
+        const double v = kite::get_user(p, info);
+        CHECK(v <= info.max);
+        CHECK((info.min_open ? v > info.min : v >= info.min));
+        // Setting the default back must be accepted.
+        Params q;
+        CHECK_NOTHROW(kite::set_user(q, info, v, "test"));
+    }
+    CHECK(names.size() == kite::registry().size());
+}
+
+TEST_CASE("Derived values: Eq. 14 inertia and the gear ratio") {
+    Params p;
+    CHECK(kite::iad_eq14(p) == Approx(244.2).margin(0.05));
+    CHECK(kite::gear_ratio(p) == Approx(100.0));
+    kite::finalize(p);
+    CHECK(p.IAD == Approx(244.2).margin(0.05));
+
+    SECTION("IAD follows its inputs unless set explicitly") {
+        Params q;
+        kite::apply_assignment(q, "WCTR=150");
+        kite::finalize(q);
+        CHECK(q.IAD == Approx((1.0 / 12.0) * (250.0 / 9.81) * 25.0 + (150.0 / 9.81) * 6.25));
+        Params r;
+        kite::apply_assignment(r, "IAD=500");
+        kite::apply_assignment(r, "WCTR=150");
+        kite::finalize(r);
+        CHECK(r.IAD == 500.0);
+    }
+}
+
+TEST_CASE("NAME=VALUE assignments, as given to --set") {
+    Params p;
+    kite::apply_assignment(p, "WLOAD=90");
+    CHECK(p.WLOAD == 90.0);
+    kite::apply_assignment(p, "theta_dsc=30");
+    CHECK(p.theta_dsc == Approx(30.0 * deg));
+    kite::apply_assignment(p, "WLOAD=1e2");
+    CHECK(p.WLOAD == 100.0);  // later wins
+
+    CHECK_THAT(error_of([&] { kite::apply_assignment(p, "WLOAD"); }), Catch::Contains("NAME=VALUE"));
+    CHECK_THAT(error_of([&] { kite::apply_assignment(p, "=5"); }), Catch::Contains("NAME=VALUE"));
+    CHECK_THAT(error_of([&] { kite::apply_assignment(p, "WLOAD=80N"); }), Catch::Contains("not a number"));
+    CHECK_THAT(error_of([&] { kite::apply_assignment(p, "WLOAD="); }), Catch::Contains("not a number"));
+    CHECK_THAT(error_of([&] { kite::apply_assignment(p, "WLOAD=nan"); }), Catch::Contains("finite"));
+}
+
+TEST_CASE("Out-of-range values name the parameter, the value and the range") {
+    Params p;
+    const std::string e = error_of([&] { kite::apply_assignment(p, "WLOAD=-5"); });
+    CHECK_THAT(e, Catch::Contains("WLOAD") && Catch::Contains("-5") && Catch::Contains("[0, 100000]") &&
+                      Catch::Contains("N"));
+    CHECK_THAT(error_of([&] { kite::apply_assignment(p, "AK=0"); }), Catch::Contains("(0, 1000]"));
+    CHECK_THAT(error_of([&] { kite::apply_assignment(p, "paper_cycles=2.5"); }), Catch::Contains("whole number"));
+    CHECK(p.WLOAD == 80.0);  // a rejected value changes nothing
+}
+
+TEST_CASE("Unknown names list the close matches") {
+    Params p;
+    CHECK_THAT(error_of([&] { kite::apply_assignment(p, "WLAOD=90"); }),
+               Catch::Contains("unknown parameter 'WLAOD'") && Catch::Contains("WLOAD"));
+    CHECK_THAT(error_of([&] { kite::apply_assignment(p, "alpha_acs=10"); }), Catch::Contains("alpha_asc"));
+    CHECK_THAT(error_of([&] { kite::apply_assignment(p, "wload=10"); }), Catch::Contains("WLOAD"));
+    const auto near = kite::close_matches("zzzzzzzz");
+    CHECK(near.empty());
+}
+
+TEST_CASE("Parameter files") {
+    SECTION("a flat object of numbers") {
+        Params p;
+        kite::apply_file(p, write_temp("ok.json", R"({"WLOAD": 70, "alpha_dsc": -15})"));
+        CHECK(p.WLOAD == 70.0);
+        CHECK(p.alpha_dsc == Approx(-15.0 * deg));
+    }
+    SECTION("malformed JSON reports line and column") {
+        Params p;
+        const auto path = write_temp("bad.json", "{\n  \"WLOAD\": 70,\n  \"WCTR\": \n}");
+        CHECK_THAT(error_of([&] { kite::apply_file(p, path); }),
+                   Catch::Contains(path) && Catch::Contains("malformed JSON") && Catch::Contains("line 4"));
+    }
+    SECTION("wrong type, unknown key, not an object, missing file") {
+        Params p;
+        CHECK_THAT(error_of([&] { kite::apply_file(p, write_temp("type.json", R"({"WLOAD": "80"})")); }),
+                   Catch::Contains("WLOAD must be a number") && Catch::Contains("string"));
+        CHECK_THAT(error_of([&] { kite::apply_file(p, write_temp("key.json", R"({"WLOADS": 80})")); }),
+                   Catch::Contains("kite_test_key.json") && Catch::Contains("WLOAD"));
+        CHECK_THAT(error_of([&] { kite::apply_file(p, write_temp("arr.json", "[1, 2]")); }),
+                   Catch::Contains("expected a JSON object"));
+        CHECK_THAT(error_of([&] { kite::apply_file(p, "no/such/file.json"); }), Catch::Contains("cannot open"));
+    }
+}
+
+TEST_CASE("to_json round-trips every parameter") {
+    Params p;
+    kite::apply_assignment(p, "WLOAD=65.5");
+    kite::apply_assignment(p, "alpha_L0=-6");
+    kite::finalize(p);
+    const auto j = kite::to_json(p);
+    CHECK(j.size() == kite::registry().size());
+    Params q;
+    kite::apply_json(q, nlohmann::json::parse(j.dump()), "round-trip");
+    kite::finalize(q);
+    for (const auto& info : kite::registry()) {
+        INFO(info.name);
+        CHECK(q.*info.member == Approx(p.*info.member).epsilon(1e-15));
+    }
+}
+
+TEST_CASE("Cross-parameter checks") {
+    Params p;
+    kite::apply_assignment(p, "theta_asc=30");
+    CHECK_THAT(error_of([&] { kite::finalize(p, "f.json"); }),
+               Catch::Contains("f.json") && Catch::Contains("theta_asc") && Catch::Contains("theta_dsc"));
+    Params q;
+    kite::apply_assignment(q, "omega0=0.5");
+    CHECK_THAT(error_of([&] { kite::finalize(q); }), Catch::Contains("overrunning"));
+    kite::apply_assignment(q, "omegaF0=60");
+    CHECK_NOTHROW(kite::finalize(q));
+}

@@ -14,6 +14,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace {
@@ -145,6 +146,10 @@ int main(int argc, char** argv) {
     sim->add_option("--output", so.output_file, "Also write the result JSON to this file (written whole or not at all).");
     sim->footer(kFooter);
 
+    if (argc > 1 && argv[1][0] != '-' && std::string_view(argv[1]) != "simulate" && std::string_view(argv[1]) != "params") {
+        std::cerr << "kite: unknown command '" << argv[1] << "'; commands: simulate, params (see 'kite --help')\n";
+        return kExitBadInput;
+    }
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {
