@@ -13,7 +13,6 @@ namespace kite {
 
 namespace {
 
-constexpr double inf = std::numeric_limits<double>::infinity();
 
 // The one list of parameters. Ranges are in interface units (degrees for angles). They
 // bound what the model can be trusted with, not what the paper used: a sweep or an
@@ -151,7 +150,11 @@ std::vector<std::string> close_matches(std::string_view name) {
 }
 
 std::string range_text(const ParamInfo& info) {
-    const auto bound = [](double v) { return std::isinf(v) ? std::string(v < 0 ? "-inf" : "inf") : format_number(v); };
+    const auto bound = [](double v) {
+        std::ostringstream s;
+        s << v;  // 6 significant digits: 1e+09, 100000, 0.05
+        return s.str();
+    };
     return std::string(info.min_open ? "(" : "[") + bound(info.min) + ", " + bound(info.max) + "]";
 }
 

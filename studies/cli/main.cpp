@@ -26,6 +26,14 @@ const char* kFooter = R"(Exit status: 0 success; 2 bad input (nothing is written
 left its valid range or did not converge (the result's "status" says which); 1 internal error.
 See README.md for the parameter file format and the statuses.)";
 
+std::string simulate_footer() {
+    std::string text = "Statuses: converged, completed (paper method), not_converged, no_oscillation, "
+                       "kite_out_of_range, arm_out_of_range, non_finite.\nMetrics on success:";
+    for (const auto name : kite::metric_names()) text += " " + std::string(name);
+    text += "\norbit_residual comes with the converged method only. A metric that was not computed is absent;\na failed run reports only simulated_s (and orbit_residual when it has one).\n\n";
+    return text + kFooter;
+}
+
 struct SimulateOptions {
     std::string params_file;
     std::vector<std::string> sets;
@@ -130,22 +138,32 @@ int main(int argc, char** argv) {
         "simulate",
         "Simulate one design and print its result as JSON: {parameters, method, status, message?, metrics}.");
     sim->add_option("PARAMS", so.params_file,
-                    "JSON file of parameters {\"NAME\": value, ...}; anything not given keeps its default (Table 2).");
+                    "JSON file of parameters {\"NAME\": value, ...}; anything not given keeps its default (Table 2).")
+        ->type_name("FILE.json");
     sim->add_option("--set", so.sets,
                     "Set one parameter, NAME=VALUE, in the units 'kite params' lists (angles in degrees). "
                     "Repeatable; applied after the file, the last one wins.")
+        ->type_name("NAME=VALUE")
         ->allow_extra_args(false)
         ->take_all();
     sim->add_option("--method", so.method,
                     "converged (default): march until the periodic orbit agrees to orbit_rtol between arm minima, "
                     "then report that cycle. paper: the paper's procedure, discard t_discard s, average "
                     "paper_cycles cycles.")
+        ->type_name("paper|converged")
         ->capture_default_str();
     sim->add_option("--trace", so.trace_file,
-                    "Write the time series of the reported cycles to this CSV file (Figs. 3-5).");
-    sim->add_option("--output", so.output_file, "Also write the result JSON to this file (written whole or not at all).");
-    sim->footer(kFooter);
+                    "Write the time series of the reported cycles to this CSV file (Figs. 3-5); "
+                    "not written when the run fails.")
+        ->type_name("FILE.csv");
+    sim->add_option("--output", so.output_file, "Also write the result JSON to this file (written whole or not at all).")
+        ->type_name("FILE.json");
+    sim->footer(simulate_footer());
 
+    if (argc == 1) {
+        std::cerr << "kite: a command is required: simulate or params (see 'kite --help')\n";
+        return kExitBadInput;
+    }
     if (argc > 1 && argv[1][0] != '-' && std::string_view(argv[1]) != "simulate" && std::string_view(argv[1]) != "params") {
         std::cerr << "kite: unknown command '" << argv[1] << "'; commands: simulate, params (see 'kite --help')\n";
         return kExitBadInput;
