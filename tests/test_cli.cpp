@@ -143,3 +143,37 @@ TEST_CASE("Help and the parameter listing") {
         if (e["name"] == "IAD") found = e["default"].get<double>() > 244.1 && e["default"].get<double>() < 244.3;
     CHECK(found);
 }
+
+TEST_CASE("The README documents every parameter, metric and status") {
+    const std::string readme = slurp(fs::path(KITE_SOURCE_DIR) / "README.md");
+    REQUIRE(!readme.empty());
+    const auto pj = nlohmann::json::parse(kite("params --json", scratch("readme")).out);
+    for (const auto& e : pj) {
+        const std::string row = "| `" + e["name"].get<std::string>() + "` | " + e["unit"].get<std::string>() + " |";
+        INFO(row);
+        CHECK(readme.find(row) != std::string::npos);
+    }
+    const std::string help = kite("simulate --help", scratch("readme_help")).out;
+    for (const char* s : {"converged", "completed", "not_converged", "no_oscillation", "kite_out_of_range",
+                          "arm_out_of_range", "non_finite"}) {
+        INFO(s);
+        CHECK(readme.find("| `" + std::string(s) + "` |") != std::string::npos);
+        CHECK(help.find(s) != std::string::npos);
+    }
+    // The metric keys, as the program lists them in its help.
+    const auto at = help.find("Metrics on success:");
+    REQUIRE(at != std::string::npos);
+    std::istringstream keys(help.substr(at + 19, help.find('\n', at) - at - 19));
+    std::string key;
+    int n = 0;
+    while (keys >> key) {
+        INFO(key);
+        CHECK(readme.find("`" + key + "`") != std::string::npos);
+        ++n;
+    }
+    CHECK(n >= 22);
+    // The quick start is the two commands CI runs.
+    CHECK(readme.find("make reproduce") != std::string::npos);
+    CHECK(readme.find("make test") != std::string::npos);
+    CHECK(slurp(fs::path(KITE_SOURCE_DIR) / ".ci" / "run").find("make test") != std::string::npos);
+}
