@@ -122,9 +122,7 @@ int run_simulate(const SimulateOptions& o) {
     return 0;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
     CLI::App app{"kite: simulate the 1 kW kite-powered rocking-arm system of Olinger & Goela (2010)."};
     app.footer(kFooter);
     app.require_subcommand(1);
@@ -187,6 +185,17 @@ int main(int argc, char** argv) {
     } catch (const kite::InputError& e) {
         std::cerr << "kite " << (sim->parsed() ? "simulate" : "params") << ": " << e.what() << '\n';
         return kExitBadInput;
+    } catch (const std::exception& e) {
+        std::cerr << "kite: internal error: " << e.what() << '\n';
+        return 1;
+    }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    try {
+        return run(argc, argv);
     } catch (const std::exception& e) {
         std::cerr << "kite: internal error: " << e.what() << '\n';
         return 1;
