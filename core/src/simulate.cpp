@@ -355,7 +355,9 @@ std::string fmt(double v, int precision = 6) {
 std::optional<Failure> check_state(const Integrator& in) {
     const State& x = in.x;
     if (!x.allFinite() || !std::isfinite(in.a.Ft))
-        return Failure{Status::non_finite, "the state became non-finite at t = " + fmt(in.t()) + " s"};
+        return Failure{Status::non_finite, "the state became non-finite at t = " + fmt(in.t()) +
+                                               " s (a light kite or a large one makes the kite's equation stiff: "
+                                               "a smaller dt may integrate it)"};
     if (x[PHI] <= 0.0 || x[PHI] >= std::numbers::pi)
         return Failure{Status::kite_out_of_range,
                        "the kite reached the ground: tether angle " + fmt(x[PHI] / deg) + " deg at t = " + fmt(in.t()) + " s"};
