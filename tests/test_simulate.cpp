@@ -39,28 +39,24 @@ TEST_CASE("The paper's baseline is reproduced (MODEL.md section 8)") {
     const Result& r = baseline();
     REQUIRE(r.status == Status::converged);
     CHECK(metric(r, "wind_mean_mps") == Approx(9.96).margin(0.03));
-    CHECK(metric(r, "power_W") >= 1000.0);
-    CHECK(metric(r, "power_W") <= 1200.0);
-    CHECK(metric(r, "period_s") >= 2.9);
-    CHECK(metric(r, "period_s") <= 3.3);
-    CHECK(metric(r, "flywheel_mean_radps") >= 60.0);
-    CHECK(metric(r, "flywheel_mean_radps") <= 75.0);
-    CHECK(metric(r, "tension_max_N") >= 2200.0);
-    CHECK(metric(r, "tension_max_N") <= 2800.0);
-    CHECK(metric(r, "lift_to_drag_max") >= 4.8);
-    CHECK(metric(r, "lift_to_drag_max") <= 5.8);
-    CHECK(metric(r, "lift_to_drag_min") >= -2.5);
-    CHECK(metric(r, "lift_to_drag_min") <= -1.5);
-    CHECK(metric(r, "tether_angle_mean_deg") >= 66.0);
-    CHECK(metric(r, "tether_angle_mean_deg") <= 72.0);
-    CHECK(metric(r, "kite_speed_max_mps") >= 4.5);
-    CHECK(metric(r, "kite_speed_max_mps") <= 6.0);
-    CHECK(metric(r, "relative_wind_max_mps") >= 13.0);
-    CHECK(metric(r, "relative_wind_max_mps") <= 16.0);
-    CHECK(metric(r, "alpha_eff_max_deg") >= 9.0);
-    CHECK(metric(r, "alpha_eff_max_deg") <= 12.0);
-    CHECK(metric(r, "arm_angle_max_deg") >= 30.0);
-    CHECK(metric(r, "arm_angle_max_deg") <= 45.0);
+    struct Band {
+        const char* name;
+        double lo, hi;
+    };
+    const Band bands[] = {
+        {"power_W", 1000, 1200},          {"period_s", 2.9, 3.3},
+        {"flywheel_mean_radps", 60, 75},  {"tension_max_N", 2200, 2800},
+        {"lift_to_drag_max", 4.8, 5.8},   {"lift_to_drag_min", -2.5, -1.5},
+        {"tether_angle_mean_deg", 66, 72}, {"kite_speed_max_mps", 4.5, 6},
+        {"relative_wind_max_mps", 13, 16}, {"alpha_eff_max_deg", 9, 12},
+        {"arm_angle_max_deg", 30, 45},
+    };
+    for (const auto& b : bands) {
+        const double v = metric(r, b.name);
+        INFO(b.name << " = " << v << ", paper band [" << b.lo << ", " << b.hi << "]");
+        CHECK(v >= b.lo);
+        CHECK(v <= b.hi);
+    }
     // Consistency of the derived metrics.
     CHECK(metric(r, "engaged_s") + metric(r, "disengaged_s") == Approx(metric(r, "period_s")));
     CHECK(metric(r, "power_W") == Approx(80.0 * 0.2 * metric(r, "flywheel_mean_radps")));
