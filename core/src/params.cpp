@@ -6,13 +6,11 @@
 #include <charconv>
 #include <cmath>
 #include <fstream>
-#include <limits>
 #include <sstream>
 
 namespace kite {
 
 namespace {
-
 
 // The one list of parameters. Ranges are in interface units (degrees for angles). They
 // bound what the model can be trusted with, not what the paper used: a sweep or an

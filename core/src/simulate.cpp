@@ -157,7 +157,7 @@ public:
     // if an event occurs inside, the step ends exactly there. Returns the events fired.
     EventMask step(double t_stop) {
         double h = std::min(m_.p.dt, t_stop - t());
-        if (mode.ramping()) {
+        if (mode.has_shift()) {
             // A remainder below 1e-14 s is rounding of a ramp end already reached.
             const double to_ramp_end = m_.p.tAOA - t_ramp();
             if (to_ramp_end > 1e-14 && to_ramp_end < h) h = to_ramp_end;

@@ -27,8 +27,10 @@ left its valid range or did not converge (the result's "status" says which); 1 i
 See README.md for the parameter file format and the statuses.)";
 
 std::string simulate_footer() {
-    std::string text = "Statuses: converged, completed (paper method), not_converged, no_oscillation, "
-                       "kite_out_of_range, arm_out_of_range, non_finite.\nMetrics on success:";
+    std::string text = "Statuses:";
+    for (int s = 0; s <= static_cast<int>(kite::Status::non_finite); ++s)
+        text += " " + std::string(kite::status_name(static_cast<kite::Status>(s)));
+    text += " (completed: the paper method ran to its end).\nMetrics on success:";
     for (const auto name : kite::metric_names()) text += " " + std::string(name);
     text += "\norbit_residual comes with the converged method only. A metric that was not computed is absent;\na failed run reports only simulated_s (and orbit_residual when it has one).\n\n";
     return text + kFooter;
@@ -162,7 +164,7 @@ int run(int argc, char** argv) {
         std::cerr << "kite: a command is required: simulate or params (see 'kite --help')\n";
         return kExitBadInput;
     }
-    if (argc > 1 && argv[1][0] != '-' && std::string_view(argv[1]) != "simulate" && std::string_view(argv[1]) != "params") {
+    if (argv[1][0] != '-' && std::string_view(argv[1]) != "simulate" && std::string_view(argv[1]) != "params") {
         std::cerr << "kite: unknown command '" << argv[1] << "'; commands: simulate, params (see 'kite --help')\n";
         return kExitBadInput;
     }

@@ -59,7 +59,8 @@ struct Mode {
     Clock ramp_start;            // when the current linear shift started
     double ramp_from = 0.0;      // alpha at ramp_start, rad
     double ramp_to = 0.0;        // target alpha, rad
-    bool ramping() const { return ramp_from != ramp_to; }
+    // Whether alpha has a kink at ramp_start + tAOA (the shift may already be over).
+    bool has_shift() const { return ramp_from != ramp_to; }
 };
 
 // Parameters plus the constants derived from them, computed once per evaluation so that

@@ -29,7 +29,7 @@ enum class Status {
     no_oscillation,     // the arm came to rest, or reached no new minimum for kNoOscillationSeconds
     kite_out_of_range,  // tether angle left (0, 180) deg: the kite reached the ground
     arm_out_of_range,   // arm angle reached +-90 deg: past vertical
-    non_finite,         // the state became NaN or infinite
+    non_finite,         // the state became NaN or infinite (keep last: the help text lists up to it)
 };
 std::string_view status_name(Status s);
 // True for the statuses whose metrics describe a valid result (converged, completed).
