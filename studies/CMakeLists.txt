@@ -1,4 +1,7 @@
-# The `kite` program, built at build/kite.
-add_executable(kite cli/main.cpp)
+# The `kite` program, built at build/kite. One source file per command.
+add_executable(kite
+  cli/main.cpp
+  cli/params_cmd.cpp
+  cli/simulate_cmd.cpp)
 target_link_libraries(kite PRIVATE kite::core CLI11::CLI11 kite::warnings)
 set_target_properties(kite PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

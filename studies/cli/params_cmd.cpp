@@ -1,0 +1,61 @@
+// `kite params`: the parameter registry as a table or as JSON.
+#include "command.hpp"
+
+#include "kite/params.hpp"
+
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+namespace kite::cli {
+
+namespace {
+
+int run_params(bool as_json) {
+    const Params defaults;
+    if (as_json) {
+        nlohmann::ordered_json list = nlohmann::ordered_json::array();
+        for (const auto& info : registry()) {
+            nlohmann::ordered_json e;
+            e["name"] = info.name;
+            e["unit"] = info.unit;
+            e["default"] = get_user(defaults, info);
+            e["min"] = info.min;
+            e["max"] = info.max;
+            e["min_exclusive"] = info.min_open;
+            e["integer"] = info.kind == Kind::integer;
+            e["group"] = info.group;
+            e["description"] = info.description;
+            list.push_back(e);
+        }
+        std::cout << list.dump(2) << '\n';
+        return kExitOk;
+    }
+    std::string_view group;
+    std::cout << std::left;
+    for (const auto& info : registry()) {
+        if (info.group != group) {
+            group = info.group;
+            std::cout << (group == "kite" ? "" : "\n") << "[" << group << "]\n";
+        }
+        std::ostringstream def;
+        def << std::setprecision(6) << get_user(defaults, info);
+        std::cout << "  " << std::setw(13) << info.name << std::setw(9) << info.unit << std::setw(11) << def.str()
+                  << std::setw(16) << range_text(info) << info.description << '\n';
+    }
+    std::cout << "\nColumns: name, unit, default, valid range, description. Angles are in degrees.\n";
+    return kExitOk;
+}
+
+}  // namespace
+
+Command add_params(CLI::App& parent) {
+    auto as_json = std::make_shared<bool>(false);
+    CLI::App* app =
+        parent.add_subcommand("params", "List every parameter: name, unit, default, valid range, description.");
+    app->add_flag("--json", *as_json, "Print the registry as a JSON array instead of a table.");
+    return {app, [as_json] { return run_params(*as_json); }};
+}
+
+}  // namespace kite::cli

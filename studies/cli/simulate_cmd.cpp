@@ -1,0 +1,112 @@
+// `kite simulate`: one design, its result as JSON and optionally its time trace.
+#include "command.hpp"
+
+#include "kite/io.hpp"
+#include "kite/params.hpp"
+#include "kite/simulate.hpp"
+
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <sstream>
+
+namespace kite::cli {
+
+std::string statuses_and_metrics_text() {
+    std::string text = "Statuses:";
+    for (int s = 0; s <= static_cast<int>(Status::non_finite); ++s)
+        text += " " + std::string(status_name(static_cast<Status>(s)));
+    text += " (completed: the paper method ran to its end).\nMetrics on success:";
+    for (const auto name : metric_names()) text += " " + std::string(name);
+    text += "\norbit_residual comes with the converged method only. A metric that was not computed is absent;\n"
+            "a failed run reports only simulated_s (and orbit_residual when it has one).";
+    return text;
+}
+
+namespace {
+
+struct SimulateOptions {
+    std::string params_file;
+    std::vector<std::string> sets;
+    std::string method = "converged";
+    std::string trace_file;
+    std::string output_file;
+};
+
+int run_simulate(const SimulateOptions& o) {
+    Params p;
+    std::string source = "parameters";
+    if (!o.params_file.empty()) {
+        apply_file(p, o.params_file);
+        source = o.params_file;
+    }
+    for (const auto& s : o.sets) apply_assignment(p, s);
+    if (!o.sets.empty()) source += " with --set";
+    finalize(p, source);
+    const auto method = parse_method(o.method);
+    if (!method) throw InputError("--method " + o.method + ": unknown method; allowed: paper, converged");
+
+    // Open the outputs first, so an unwritable path is an input error before any work.
+    std::optional<AtomicFile> output, trace_out;
+    if (!o.output_file.empty()) output.emplace(o.output_file);
+    if (!o.trace_file.empty()) trace_out.emplace(o.trace_file);
+
+    std::vector<TraceRow> trace;
+    const Result r = simulate(p, *method, trace_out ? &trace : nullptr);
+
+    nlohmann::ordered_json j;
+    j["parameters"] = to_json(p);
+    j["method"] = method_name(*method);
+    j["status"] = status_name(r.status);
+    if (!r.message.empty()) j["message"] = r.message;
+    j["metrics"] = r.metrics.to_json();
+    const std::string text = j.dump(2) + "\n";
+    std::cout << text;
+    if (output) output->commit(text);
+    if (trace_out && is_success(r.status)) {
+        std::ostringstream csv;
+        write_trace_csv(csv, trace);
+        trace_out->commit(csv.str());
+    }
+    if (!is_success(r.status)) {
+        std::cerr << "kite simulate: status " << status_name(r.status) << ": " << r.message
+                  << (trace_out ? " (no trace written)" : "") << '\n';
+        return kExitFailedRun;
+    }
+    return kExitOk;
+}
+
+}  // namespace
+
+Command add_simulate(CLI::App& parent) {
+    auto o = std::make_shared<SimulateOptions>();
+    CLI::App* sim = parent.add_subcommand(
+        "simulate",
+        "Simulate one design and print its result as JSON: {parameters, method, status, message?, metrics}.");
+    sim->add_option("PARAMS", o->params_file,
+                    "JSON file of parameters {\"NAME\": value, ...}; anything not given keeps its default (Table 2).")
+        ->type_name("FILE.json");
+    sim->add_option("--set", o->sets,
+                    "Set one parameter, NAME=VALUE, in the units 'kite params' lists (angles in degrees). "
+                    "Repeatable; applied after the file, the last one wins.")
+        ->type_name("NAME=VALUE")
+        ->allow_extra_args(false)
+        ->take_all();
+    sim->add_option("--method", o->method,
+                    "converged (default): march until the periodic orbit agrees to orbit_rtol between arm minima, "
+                    "then report that cycle. paper: the paper's procedure, discard t_discard s, average "
+                    "paper_cycles cycles.")
+        ->type_name("paper|converged")
+        ->capture_default_str();
+    sim->add_option("--trace", o->trace_file,
+                    "Write the time series of the reported cycles to this CSV file (Figs. 3-5); "
+                    "not written when the run fails.")
+        ->type_name("FILE.csv");
+    sim->add_option("--output", o->output_file,
+                    "Also write the result JSON to this file (written whole or not at all).")
+        ->type_name("FILE.json");
+    sim->footer(statuses_and_metrics_text() + "\n\n" + kExitFooter);
+    return {sim, [o] { return run_simulate(*o); }};
+}
+
+}  // namespace kite::cli
