@@ -27,6 +27,7 @@ target_compile_options(kite_warnings INTERFACE
   $<$<BOOL:${KITE_WARNINGS_AS_ERRORS}>:-Werror>)
 
 add_subdirectory(core)
+add_subdirectory(sweep)
 add_subdirectory(studies)
 
 if(KITE_BUILD_TESTS)

@@ -14,9 +14,13 @@ namespace kite {
 
 AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {
     tmp_ = path_ + ".tmp." + std::to_string(::getpid());
-    std::ofstream probe(tmp_, std::ios::binary | std::ios::trunc);
-    if (!probe)
-        throw InputError(path_ + ": cannot write the output file (" + std::strerror(errno) + ")");
+    // Probe now, so an unwritable destination is an input error before any work; the
+    // probe is removed at once, so a process killed during a long run leaves nothing.
+    {
+        std::ofstream probe(tmp_, std::ios::binary | std::ios::trunc);
+        if (!probe) throw InputError(path_ + ": cannot write the output file (" + std::strerror(errno) + ")");
+    }
+    std::remove(tmp_.c_str());
 }
 
 AtomicFile::~AtomicFile() {

@@ -29,6 +29,10 @@ struct Command {
 
 Command add_params(CLI::App& parent);
 Command add_simulate(CLI::App& parent);
+Command add_sweep(CLI::App& parent);
+Command add_bench(CLI::App& parent);
+// Nested under `kite bench`.
+Command add_bench_sweep(CLI::App& bench);
 
 // The footer that lists the statuses and the metrics, for commands that report them.
 std::string statuses_and_metrics_text();

@@ -7,8 +7,8 @@ namespace kite {
 
 // Writes to a temporary file beside `path` and renames it over `path` on commit(), so a
 // reader never sees a partial file and a failed run leaves no file behind. The
-// constructor opens the temporary file, so an unwritable destination is reported (as an
-// InputError) before any work is done.
+// constructor probes the temporary file (and removes it again), so an unwritable
+// destination is reported (as an InputError) before any work is done.
 class AtomicFile {
 public:
     explicit AtomicFile(std::string path);

@@ -1,0 +1,73 @@
+// Sweep studies: a study file names base parameters and axes; expanding it gives the
+// list of parameter sets, in a fixed order, that the sweep engine evaluates.
+//
+// File format (README "Sweep studies"):
+//   {"name": "...", "description": "...", "method": "converged",
+//    "base": {"NAME": value, ...},
+//    "axes": [{"parameter": "V0", "values": [5, 6, 7]},
+//             {"parameter": "WLOAD", "range": {"from": 20, "to": 200, "count": 19}},
+//             {"zip": [{"parameter": ..., ...}, {"parameter": ..., ...}]}],
+//    "links": [{"parameter": "WK", "proportional_to": "AK", "factor": 2.2}]}
+// Axes combine as a product, the first axis outermost (slowest) and the last innermost.
+// The axes inside a "zip" advance together and must have the same length. A link sets
+// its parameter to factor x the other parameter's value at each point (interface units).
+#pragma once
+
+#include "kite/params.hpp"
+#include "kite/simulate.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace kite {
+
+// One parameter varied over a list of values (in interface units).
+struct Axis {
+    const ParamInfo* param = nullptr;
+    std::vector<double> values;
+};
+
+// Axes that advance together (a plain axis is a group of one).
+struct AxisGroup {
+    std::vector<Axis> axes;
+    std::size_t size() const { return axes.front().values.size(); }
+};
+
+struct Link {
+    const ParamInfo* param = nullptr;   // set at each point
+    const ParamInfo* source = nullptr;  // to factor x this parameter's value
+    double factor = 1.0;
+};
+
+// The largest number of points a study may expand to.
+inline constexpr std::size_t kMaxStudyPoints = 1'000'000;
+
+struct Study {
+    nlohmann::ordered_json json;  // the study as read, for the result grid
+    std::string source;           // the file it came from, for messages
+    std::string name;
+    std::string description;
+    Method method = Method::converged;
+    Params base;                  // defaults with "base" applied (not finalized)
+    std::vector<AxisGroup> groups;
+    std::vector<Link> links;
+
+    std::size_t size() const;  // number of points
+    // The parameters that vary between points: axis parameters, then link targets.
+    std::vector<const ParamInfo*> varying() const;
+};
+
+// Parses and checks a study; every problem is an InputError naming `source`, the key path
+// and what is allowed. Values are range-checked here; expand() checks each whole point.
+Study parse_study(const nlohmann::ordered_json& j, const std::string& source);
+// Reads a study file (malformed JSON is reported with its line and column).
+Study load_study(const std::string& path);
+
+// Every point's parameters, finalized, in the study's order. Throws InputError naming the
+// point when a combination is invalid (for example theta_asc >= theta_dsc).
+std::vector<Params> expand(const Study& s);
+
+}  // namespace kite

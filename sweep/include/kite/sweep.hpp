@@ -1,0 +1,73 @@
+// The sweep engine: evaluates a study's points in parallel, deterministically, with a
+// checkpoint so an interrupted sweep loses nothing, and builds the result grid.
+//
+// Determinism (DESIGN.md principle 6): the points are listed first, the results are
+// pre-sized and each task writes only its own slot; every point is evaluated on its own,
+// so the grid is the same on any number of threads. Each finished point is appended to
+// the checkpoint as one JSON line, and the grid is assembled from those same lines, so a
+// resumed sweep gives the grid an uninterrupted one gives, byte for byte.
+#pragma once
+
+#include "kite/study.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <cstddef>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace kite {
+
+// Status recorded for a point whose evaluation threw (out of memory, say): the sweep
+// records it and goes on.
+inline constexpr const char* kInternalErrorStatus = "internal_error";
+
+// Evaluates `points` with `threads` OpenMP threads (0: one per core). `on_done(i, r)` is
+// called for each point as it finishes, one call at a time, from whichever thread ran it.
+// A point is skipped when `skip` says so or once `cancel` is set. Exceptions from a
+// point's evaluation become a failed result with status kInternalErrorStatus.
+struct BatchItem {
+    bool ok = false;            // the status is a success (converged, completed)
+    std::string status;
+    std::string message;
+    Metrics metrics;
+};
+void evaluate_all(const std::vector<Params>& points, Method method, int threads,
+                  const std::function<void(std::size_t, const BatchItem&)>& on_done,
+                  const std::function<bool(std::size_t)>& skip = {}, const std::atomic<bool>* cancel = nullptr);
+
+struct SweepOptions {
+    int threads = 0;         // 0: one per core
+    std::string checkpoint;  // checkpoint file; empty: none
+    bool resume = false;     // continue from the checkpoint if it exists
+    const std::atomic<bool>* cancel = nullptr;  // set (by a signal handler, say) to stop early
+    // Called after each point, one call at a time: (points done, points in all).
+    std::function<void(std::size_t, std::size_t)> progress;
+};
+
+struct SweepRun {
+    // Per point {"status", "message"?, "metrics"}; null for a point not evaluated yet.
+    std::vector<nlohmann::ordered_json> results;
+    std::size_t resumed = 0;    // taken from the checkpoint
+    std::size_t evaluated = 0;  // evaluated in this run
+    bool complete = false;      // every point has a result
+    double seconds = 0.0;       // wall time of this run
+};
+
+// Runs the sweep. Throws InputError when the checkpoint exists without `resume`, belongs
+// to another study or is damaged, or cannot be written.
+SweepRun run_sweep(const Study& s, const std::vector<Params>& points, const SweepOptions& o);
+
+// {"study", "points": [{"parameters", "status", "message"?, "metrics"}], "summary"}.
+nlohmann::ordered_json grid_json(const Study& s, const std::vector<Params>& points, const SweepRun& run);
+// One row per point: index, each varying parameter, status, every metric, message.
+std::string grid_csv(const Study& s, const std::vector<Params>& points, const SweepRun& run);
+
+// The checkpoint path for an output file: OUTPUT.checkpoint.
+std::string checkpoint_path(const std::string& output);
+// The CSV path beside an output file: x.json -> x.csv, otherwise x + ".csv".
+std::string csv_path(const std::string& output);
+
+}  // namespace kite

@@ -1,0 +1,286 @@
+#include "kite/sweep.hpp"
+
+#include <omp.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <exception>
+#include <fstream>
+#include <sstream>
+
+#include <fcntl.h>
+#include <unistd.h>
+
+namespace kite {
+
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+constexpr const char* kCheckpointTag = "kitepower sweep checkpoint";
+constexpr int kCheckpointVersion = 1;
+
+BatchItem evaluate_one(const Params& p, Method method) {
+    BatchItem item;
+    try {
+        const Result r = simulate(p, method);
+        item.ok = is_success(r.status);
+        item.status = std::string(status_name(r.status));
+        item.message = r.message;
+        item.metrics = r.metrics;
+    } catch (const std::exception& e) {
+        item.ok = false;
+        item.status = kInternalErrorStatus;
+        item.message = std::string("the evaluation failed: ") + e.what();
+    }
+    return item;
+}
+
+Json result_json(const BatchItem& item) {
+    Json j;
+    j["status"] = item.status;
+    if (!item.message.empty()) j["message"] = item.message;
+    j["metrics"] = item.metrics.to_json();
+    return j;
+}
+
+bool is_success_name(const std::string& status) {
+    for (int s = 0; s <= static_cast<int>(Status::non_finite); ++s)
+        if (status == status_name(static_cast<Status>(s))) return is_success(static_cast<Status>(s));
+    return false;
+}
+
+// Appends whole lines to the checkpoint: one write() per line, so a kill leaves at most
+// one partial line at the end, which resuming drops.
+class CheckpointWriter {
+public:
+    explicit CheckpointWriter(const std::string& path) : path_(path) {
+        fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+        if (fd_ < 0) throw InputError(path + ": cannot write the checkpoint file (" + std::strerror(errno) + ")");
+    }
+    ~CheckpointWriter() {
+        if (fd_ >= 0) ::close(fd_);
+    }
+    CheckpointWriter(const CheckpointWriter&) = delete;
+    CheckpointWriter& operator=(const CheckpointWriter&) = delete;
+
+    void line(const std::string& text) {
+        const std::string s = text + "\n";
+        std::size_t off = 0;
+        while (off < s.size()) {
+            const ssize_t n = ::write(fd_, s.data() + off, s.size() - off);
+            if (n < 0) {
+                if (errno == EINTR) continue;
+                throw std::runtime_error(path_ + ": writing the checkpoint failed (" + std::strerror(errno) + ")");
+            }
+            off += static_cast<std::size_t>(n);
+        }
+    }
+
+private:
+    std::string path_;
+    int fd_ = -1;
+};
+
+Json header_json(const Study& s, std::size_t n) {
+    Json h;
+    h["checkpoint"] = kCheckpointTag;
+    h["version"] = kCheckpointVersion;
+    h["points"] = n;
+    h["study"] = s.json;
+    return h;
+}
+
+// Reads a checkpoint into `results`; returns the byte length of its valid part (a final
+// line cut short by a kill is dropped) and the number of points it held.
+std::pair<std::size_t, std::size_t> read_checkpoint(const std::string& path, const Study& s,
+                                                    std::vector<Json>& results) {
+    std::ifstream in(path, std::ios::binary);
+    std::stringstream buf;
+    buf << in.rdbuf();
+    const std::string data = buf.str();
+    const std::string again = "; delete it to start the sweep over";
+    std::size_t pos = 0, valid = 0, count = 0, line_no = 0;
+    while (pos < data.size()) {
+        const std::size_t nl = data.find('\n', pos);
+        if (nl == std::string::npos) break;  // cut short by an interruption: drop it
+        const std::string line = data.substr(pos, nl - pos);
+        ++line_no;
+        Json j;
+        try {
+            j = Json::parse(line);
+        } catch (const nlohmann::json::parse_error&) {
+            throw InputError(path + ": line " + std::to_string(line_no) + " of the checkpoint is damaged" + again);
+        }
+        if (line_no == 1) {
+            if (!j.is_object() || j.value("checkpoint", "") != kCheckpointTag)
+                throw InputError(path + ": not a kitepower sweep checkpoint" + again);
+            if (j.value("version", 0) != kCheckpointVersion || j.value("points", std::size_t{0}) != results.size() ||
+                j["study"] != s.json)
+                throw InputError(path + ": the checkpoint was written for a different study or version of " + s.source +
+                                 again);
+        } else {
+            if (!j.is_object() || !j.contains("index") || !j["index"].is_number_unsigned() ||
+                j["index"].get<std::size_t>() >= results.size() || !j.contains("status") || !j["status"].is_string() ||
+                !j.contains("metrics") || !j["metrics"].is_object())
+                throw InputError(path + ": line " + std::to_string(line_no) + " of the checkpoint is damaged" + again);
+            const auto i = j["index"].get<std::size_t>();
+            j.erase("index");
+            if (results[i].is_null()) ++count;
+            results[i] = std::move(j);
+        }
+        pos = nl + 1;
+        valid = pos;
+    }
+    if (line_no == 0) valid = 0;  // not even a header: start the file again
+    return {valid, count};
+}
+
+std::string number_text(double v) { return nlohmann::json(v).dump(); }
+
+std::string csv_quote(const std::string& s) {
+    std::string out = "\"";
+    for (const char c : s) {
+        if (c == '"') out += '"';
+        out += c;
+    }
+    return out + "\"";
+}
+
+}  // namespace
+
+void evaluate_all(const std::vector<Params>& points, Method method, int threads,
+                  const std::function<void(std::size_t, const BatchItem&)>& on_done,
+                  const std::function<bool(std::size_t)>& skip, const std::atomic<bool>* cancel) {
+    const int nt = threads > 0 ? threads : omp_get_max_threads();
+    const auto n = static_cast<long>(points.size());
+    std::exception_ptr callback_error;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(nt)
+    for (long k = 0; k < n; ++k) {
+        const auto i = static_cast<std::size_t>(k);
+        if ((cancel && cancel->load()) || (skip && skip(i))) continue;
+        const BatchItem item = evaluate_one(points[i], method);
+#pragma omp critical(kite_evaluate_all)
+        {
+            // An exception must not leave an OpenMP region: keep the first, stop the rest.
+            if (!callback_error) {
+                try {
+                    on_done(i, item);
+                } catch (...) {
+                    callback_error = std::current_exception();
+                }
+            }
+        }
+    }
+    if (callback_error) std::rethrow_exception(callback_error);
+}
+
+SweepRun run_sweep(const Study& s, const std::vector<Params>& points, const SweepOptions& o) {
+    const auto t0 = std::chrono::steady_clock::now();
+    SweepRun run;
+    run.results.assign(points.size(), Json());
+
+    std::unique_ptr<CheckpointWriter> ckpt;
+    if (!o.checkpoint.empty()) {
+        const bool exists = ::access(o.checkpoint.c_str(), F_OK) == 0;
+        if (exists && !o.resume)
+            throw InputError(o.checkpoint + ": a checkpoint of an interrupted run is here; pass --resume to finish "
+                             "it, or delete it to start over");
+        std::size_t valid = 0;
+        if (exists) {
+            const auto [len, count] = read_checkpoint(o.checkpoint, s, run.results);
+            valid = len;
+            run.resumed = count;
+            if (::truncate(o.checkpoint.c_str(), static_cast<off_t>(valid)) != 0)
+                throw InputError(o.checkpoint + ": cannot write the checkpoint file (" + std::strerror(errno) + ")");
+        }
+        ckpt = std::make_unique<CheckpointWriter>(o.checkpoint);
+        if (valid == 0) ckpt->line(header_json(s, points.size()).dump());
+    }
+
+    std::size_t done = run.resumed;
+    if (o.progress) o.progress(done, points.size());
+    evaluate_all(
+        points, s.method, o.threads,
+        [&](std::size_t i, const BatchItem& item) {
+            Json line;
+            line["index"] = i;
+            const Json result = result_json(item);
+            for (const auto& [k, v] : result.items()) line[k] = v;
+            const std::string text = line.dump();
+            if (ckpt) ckpt->line(text);
+            // The grid takes the line as read back, exactly as a resumed run would.
+            Json back = Json::parse(text);
+            back.erase("index");
+            run.results[i] = std::move(back);
+            ++run.evaluated;
+            ++done;
+            if (o.progress) o.progress(done, points.size());
+        },
+        [&](std::size_t i) { return !run.results[i].is_null(); }, o.cancel);
+
+    run.complete = done == points.size();
+    run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return run;
+}
+
+Json grid_json(const Study& s, const std::vector<Params>& points, const SweepRun& run) {
+    Json g;
+    g["study"] = s.json;
+    Json list = Json::array();
+    std::size_t ok = 0, failed = 0;
+    for (std::size_t i = 0; i < points.size(); ++i) {
+        const Json& r = run.results[i];
+        if (r.is_null()) continue;
+        Json p;
+        p["parameters"] = to_json(points[i]);
+        for (const auto& [k, v] : r.items()) p[k] = v;
+        (is_success_name(r["status"].get<std::string>()) ? ok : failed) += 1;
+        list.push_back(std::move(p));
+    }
+    g["points"] = std::move(list);
+    Json summary;
+    summary["points"] = points.size();
+    summary["converged"] = ok;
+    summary["failed"] = failed;
+    summary["seconds"] = run.seconds;
+    g["summary"] = std::move(summary);
+    return g;
+}
+
+std::string grid_csv(const Study& s, const std::vector<Params>& points, const SweepRun& run) {
+    std::ostringstream out;
+    const auto varying = s.varying();
+    out << "index";
+    for (const auto* p : varying) out << ',' << p->name;
+    out << ",status";
+    for (const auto m : metric_names()) out << ',' << m;
+    out << ",message\n";
+    for (std::size_t i = 0; i < points.size(); ++i) {
+        const Json& r = run.results[i];
+        if (r.is_null()) continue;
+        out << i;
+        for (const auto* p : varying) out << ',' << number_text(get_user(points[i], *p));
+        out << ',' << r["status"].get<std::string>();
+        const Json& m = r["metrics"];
+        for (const auto name : metric_names()) {
+            out << ',';
+            const auto it = m.find(std::string(name));
+            if (it != m.end()) out << it->dump();
+        }
+        out << ',' << (r.contains("message") ? csv_quote(r["message"].get<std::string>()) : "") << '\n';
+    }
+    return out.str();
+}
+
+std::string checkpoint_path(const std::string& output) { return output + ".checkpoint"; }
+
+std::string csv_path(const std::string& output) {
+    const std::string ext = ".json";
+    if (output.size() > ext.size() && output.compare(output.size() - ext.size(), ext.size(), ext) == 0)
+        return output.substr(0, output.size() - ext.size()) + ".csv";
+    return output + ".csv";
+}
+
+}  // namespace kite
