@@ -1,4 +1,6 @@
 // The `kite` program end to end: output, exit statuses and error messages.
+#include "support.hpp"
+
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
@@ -10,43 +12,11 @@
 #include <string>
 #include <sys/wait.h>
 
-namespace fs = std::filesystem;
-
-namespace {
-
-struct Run {
-    int status;
-    std::string out, err;
-};
-
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
-
-// Runs `kite ARGS` in a fresh scratch directory, capturing stdout, stderr and the exit status.
-Run kite(const std::string& args, const fs::path& dir) {
-    const std::string cmd = "cd '" + dir.string() + "' && '" KITE_EXE "' " + args + " > out.txt 2> err.txt";
-    const int raw = std::system(cmd.c_str());
-    return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(dir / "out.txt"), slurp(dir / "err.txt")};
-}
-
-fs::path scratch(const std::string& name) {
-    const fs::path d = fs::temp_directory_path() / ("kite_cli_" + name + "_" + std::to_string(::getpid()));
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-}
-
-int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
-
-}  // namespace
+using namespace kite_test;
 
 TEST_CASE("kite simulate prints the result and writes --output and --trace") {
     const auto d = scratch("ok");
-    const Run r = kite("simulate --method paper --set WLOAD=75 --output res.json --trace tr.csv", d);
+    const Run r = run_kite("simulate --method paper --set WLOAD=75 --output res.json --trace tr.csv", d);
     REQUIRE(r.status == 0);
     const auto j = nlohmann::json::parse(r.out);
     CHECK(j["method"] == "paper");
@@ -64,7 +34,7 @@ TEST_CASE("kite simulate prints the result and writes --output and --trace") {
 TEST_CASE("A parameter file and --set combine, the last --set winning") {
     const auto d = scratch("file");
     std::ofstream(d / "p.json") << R"({"WLOAD": 60, "V0": 7})";
-    const Run r = kite("simulate p.json --set WLOAD=65 --set WLOAD=70 --method paper", d);
+    const Run r = run_kite("simulate p.json --set WLOAD=65 --set WLOAD=70 --method paper", d);
     REQUIRE(r.status == 0);
     const auto j = nlohmann::json::parse(r.out);
     CHECK(j["parameters"]["WLOAD"] == 70.0);
@@ -94,14 +64,14 @@ TEST_CASE("Bad input: one line on stderr, exit status 2, nothing written") {
     };
     for (const auto& c : cases) {
         INFO(c.args);
-        const Run r = kite(std::string(c.args) + " --output out.json", d);
+        const Run r = run_kite(std::string(c.args) + " --output out.json", d);
         CHECK(r.status == 2);
         CHECK(lines(r.err) == 1);
         for (const char* s : c.says) CHECK_THAT(r.err, Catch::Contains(s));
         CHECK(r.out.empty());
         CHECK(!fs::exists(d / "out.json"));
     }
-    const Run r = kite("simulate --output no/such/dir/out.json", d);
+    const Run r = run_kite("simulate --output no/such/dir/out.json", d);
     CHECK(r.status == 2);
     CHECK_THAT(r.err, Catch::Contains("no/such/dir/out.json") && Catch::Contains("cannot write"));
     // No temporary files are left behind either.
@@ -110,7 +80,7 @@ TEST_CASE("Bad input: one line on stderr, exit status 2, nothing written") {
 
 TEST_CASE("A run that leaves the model's valid range: exit status 3, status and message in the JSON") {
     const auto d = scratch("fail");
-    const Run r = kite("simulate --set WK=5000 --output res.json --trace tr.csv", d);
+    const Run r = run_kite("simulate --set WK=5000 --output res.json --trace tr.csv", d);
     CHECK(r.status == 3);
     const auto j = nlohmann::json::parse(r.out);
     CHECK(j["status"] == "arm_out_of_range");
@@ -124,17 +94,17 @@ TEST_CASE("A run that leaves the model's valid range: exit status 3, status and 
 
 TEST_CASE("Help and the parameter listing") {
     const auto d = scratch("help");
-    const Run h = kite("--help", d);
+    const Run h = run_kite("--help", d);
     CHECK(h.status == 0);
     CHECK_THAT(h.out, Catch::Contains("simulate") && Catch::Contains("params") && Catch::Contains("Exit status"));
-    const Run hs = kite("simulate --help", d);
+    const Run hs = run_kite("simulate --help", d);
     CHECK(hs.status == 0);
     CHECK_THAT(hs.out, Catch::Contains("--set") && Catch::Contains("--method") && Catch::Contains("--trace") &&
                            Catch::Contains("--output"));
-    const Run p = kite("params", d);
+    const Run p = run_kite("params", d);
     CHECK(p.status == 0);
     CHECK_THAT(p.out, Catch::Contains("WLOAD") && Catch::Contains("alpha_L0") && Catch::Contains("deg"));
-    const Run pj = kite("params --json", d);
+    const Run pj = run_kite("params --json", d);
     REQUIRE(pj.status == 0);
     const auto j = nlohmann::json::parse(pj.out);
     REQUIRE(j.is_array());
@@ -147,13 +117,13 @@ TEST_CASE("Help and the parameter listing") {
 TEST_CASE("The README documents every parameter, metric and status") {
     const std::string readme = slurp(fs::path(KITE_SOURCE_DIR) / "README.md");
     REQUIRE(!readme.empty());
-    const auto pj = nlohmann::json::parse(kite("params --json", scratch("readme")).out);
+    const auto pj = nlohmann::json::parse(run_kite("params --json", scratch("readme")).out);
     for (const auto& e : pj) {
         const std::string row = "| `" + e["name"].get<std::string>() + "` | " + e["unit"].get<std::string>() + " |";
         INFO(row);
         CHECK(readme.find(row) != std::string::npos);
     }
-    const std::string help = kite("simulate --help", scratch("readme_help")).out;
+    const std::string help = run_kite("simulate --help", scratch("readme_help")).out;
     for (const char* s : {"converged", "completed", "not_converged", "no_oscillation", "kite_out_of_range",
                           "arm_out_of_range", "non_finite"}) {
         INFO(s);

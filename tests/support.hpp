@@ -1,0 +1,47 @@
+// Helpers shared by the tests that run the real `kite` program.
+#pragma once
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace kite_test {
+
+namespace fs = std::filesystem;
+
+struct Run {
+    int status;
+    std::string out, err;
+};
+
+inline std::string slurp(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+// Runs `kite ARGS` in `dir`, capturing stdout, stderr and the exit status.
+inline Run run_kite(const std::string& args, const fs::path& dir) {
+    const std::string cmd = "cd '" + dir.string() + "' && '" KITE_EXE "' " + args + " > out.txt 2> err.txt";
+    const int raw = std::system(cmd.c_str());
+    return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(dir / "out.txt"), slurp(dir / "err.txt")};
+}
+
+// A fresh, empty scratch directory for one test.
+inline fs::path scratch(const std::string& name) {
+    const fs::path d = fs::temp_directory_path() / ("kite_test_" + name + "_" + std::to_string(::getpid()));
+    fs::remove_all(d);
+    fs::create_directories(d);
+    return d;
+}
+
+inline int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+
+}  // namespace kite_test
