@@ -11,6 +11,10 @@ BUILD_TYPE ?= Release
 JOBS       ?= $(shell nproc 2>/dev/null || echo 2)
 RESULTS    ?= results/paper
 KITE       := $(BUILD_DIR)/kite
+# The paper's studies, one per figure (Figs. 6-12); Figs. 3-5 come from the baseline trace.
+PAPER_STUDIES := $(sort $(wildcard studies/paper/fig*.json))
+# Debian's matplotlib serves Debian's interpreter; another python3 first on PATH may lack it.
+PYTHON ?= $(shell for p in /usr/bin/python3 python3; do $$p -c 'import matplotlib' >/dev/null 2>&1 && { command -v $$p; break; }; done)
 
 # Everything the project builds and runs with, including the sweep, optimisation and
 # plotting layers, so the install step lives in one place.
@@ -47,15 +51,28 @@ build: configure
 test: build
 	ctest --test-dir $(BUILD_DIR) --output-on-failure -j $(JOBS)
 
-# The main job: the paper's baseline design, by the converged method (the answer) and by
-# the paper's own procedure (for comparison), with the time trace of Figs. 3-5.
+# The main job: the paper's baseline design by the converged method (the answer) and by
+# the paper's own procedure (for comparison), with the time trace of Figs. 3-5; every
+# paper study as a result grid (JSON and CSV); the figures and summary.md from those
+# files. Sweeps run with --resume, so an interrupted `make reproduce` continues where it
+# stopped.
 reproduce: build
+	@if [ -z "$(PYTHON)" ]; then \
+	  echo "No Python 3 with matplotlib found (tried /usr/bin/python3 and python3 on PATH)."; \
+	  echo "Install Debian's python3-matplotlib (make deps does), or pass PYTHON=/path/to/python3."; \
+	  exit 1; \
+	fi
 	@mkdir -p $(RESULTS)
 	$(KITE) simulate studies/paper/baseline.json --trace $(RESULTS)/baseline_trace.csv \
 	  --output $(RESULTS)/baseline_converged.json > /dev/null
 	$(KITE) simulate studies/paper/baseline.json --method paper \
 	  --output $(RESULTS)/baseline_paper.json > /dev/null
-	@echo "Wrote $(RESULTS)/baseline_converged.json, $(RESULTS)/baseline_paper.json, $(RESULTS)/baseline_trace.csv"
+	@for s in $(PAPER_STUDIES); do \
+	  echo "$(KITE) sweep $$s --output $(RESULTS)/$$(basename $$s)"; \
+	  $(KITE) sweep $$s --output $(RESULTS)/$$(basename $$s) --resume || exit $$?; \
+	done
+	$(PYTHON) studies/plot.py $(RESULTS)
+	@echo "Wrote the grids, figures and $(RESULTS)/summary.md"
 
 clean:
 	rm -rf $(BUILD_DIR)

@@ -315,3 +315,28 @@ TEST_CASE("The paper's trends hold over a small grid") {
                   tg["points"][i + 1]["metrics"]["power_W"].get<double>());
     }
 }
+
+TEST_CASE("The README's example study is a valid study, and every paper study expands") {
+    const std::string readme = slurp(fs::path(KITE_SOURCE_DIR) / "README.md");
+    const auto section = readme.find("## Sweep studies");
+    REQUIRE(section != std::string::npos);
+    const auto start = readme.find("```json\n", section);
+    const auto end = readme.find("```", start + 8);
+    REQUIRE(start != std::string::npos);
+    const auto s = kite::parse_study(Json::parse(readme.substr(start + 8, end - start - 8)), "README.md");
+    CHECK(s.size() == 5 * 30 * 2);
+    const auto pts = kite::expand(s);
+    CHECK(user(pts.back(), "WK") == Approx(2.2 * 35.0));
+    CHECK(user(pts[1], "alpha_dsc") == -20.0);
+    std::size_t n = 0;
+    for (const auto& e : fs::directory_iterator(fs::path(KITE_SOURCE_DIR) / "studies" / "paper")) {
+        const std::string name = e.path().filename().string();
+        if (name.rfind("fig", 0) != 0) continue;
+        INFO(name);
+        const auto ps = kite::load_study(e.path().string());
+        CHECK(ps.name + ".json" == name);
+        CHECK(kite::expand(ps).size() == ps.size());
+        ++n;
+    }
+    CHECK(n == 7);  // Figs. 6-12
+}
