@@ -10,6 +10,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(KITE_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(KITE_BUILD_FUZZERS "Build the libFuzzer targets (clang; see the fuzz preset)" OFF)
 option(KITE_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 
 # Dependencies: Debian packages only (see the Makefile's install step).
@@ -33,4 +34,7 @@ add_subdirectory(studies)
 if(KITE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(KITE_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -1,6 +1,8 @@
 # kitepower: build, test and reproduce.
 #   make            build (build/kite)
 #   make test       install missing packages, build, run the whole test suite (ctest)
+#   make test-asan  the test suite built with AddressSanitizer and UBSan (build-asan/)
+#   make fuzz       build and run the libFuzzer targets (clang 14, build-fuzz/)
 #   make reproduce  install missing packages, build, run the main job into results/
 #
 # Packages come from Debian only. Run as root on Debian, missing ones are installed with
@@ -20,14 +22,20 @@ PYTHON ?= $(shell for p in /usr/bin/python3 python3; do $$p -c 'import matplotli
 # plotting layers, so the install step lives in one place.
 DEB_PACKAGES := cmake g++ make libeigen3-dev libnlopt-cxx-dev nlohmann-json3-dev catch2 \
                 libcli11-dev python3-matplotlib
+# The fuzzing stage's compiler and runtime (libFuzzer comes with clang's runtime).
+FUZZ_PACKAGES := clang-14 libclang-rt-14-dev libomp-14-dev
+# Seconds each libFuzzer target runs in `make fuzz`.
+FUZZ_SECONDS ?= 20
+FUZZ_TARGETS := params study simulate
 
-.PHONY: all deps configure build test reproduce clean
+.PHONY: all deps deps-fuzz configure build test test-asan fuzz reproduce clean
 
 all: build
 
-deps:
+# Installs (as root) or names (otherwise) the Debian packages in $(1) that are missing.
+define install_missing
 	@missing=""; \
-	for p in $(DEB_PACKAGES); do \
+	for p in $(1); do \
 	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "install ok installed" || missing="$$missing $$p"; \
 	done; \
 	if [ -z "$$missing" ]; then exit 0; fi; \
@@ -39,6 +47,13 @@ deps:
 	  echo "Install them with:  sudo apt-get install$$missing"; \
 	  exit 1; \
 	fi
+endef
+
+deps:
+	$(call install_missing,$(DEB_PACKAGES))
+
+deps-fuzz: deps
+	$(call install_missing,$(FUZZ_PACKAGES))
 
 $(BUILD_DIR)/CMakeCache.txt:
 	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=$(BUILD_TYPE)
@@ -50,6 +65,28 @@ build: configure
 
 test: build
 	ctest --test-dir $(BUILD_DIR) --output-on-failure -j $(JOBS)
+
+# The whole test suite built with AddressSanitizer and UndefinedBehaviorSanitizer; any
+# report fails the run (-fno-sanitize-recover, and ASan aborts on its first error).
+test-asan: deps
+	cmake --preset asan
+	cmake --build --preset asan -j $(JOBS)
+	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	  ctest --preset asan -j $(JOBS)
+
+# Each libFuzzer target for FUZZ_SECONDS, from the corpus kept in tests/fuzz/corpus (new
+# finds go to build-fuzz/corpus). -timeout=1 makes any input slower than a second a failure.
+fuzz: deps-fuzz
+	cmake --preset fuzz
+	cmake --build --preset fuzz -j $(JOBS)
+	@for t in $(FUZZ_TARGETS); do \
+	  mkdir -p build-fuzz/corpus/$$t; \
+	  echo "fuzz_$$t for $(FUZZ_SECONDS) s"; \
+	  build-fuzz/tests/fuzz/fuzz_$$t -max_total_time=$(FUZZ_SECONDS) -timeout=1 -rss_limit_mb=2048 \
+	    -print_final_stats=1 -artifact_prefix=build-fuzz/ build-fuzz/corpus/$$t tests/fuzz/corpus/$$t \
+	    2>build-fuzz/fuzz_$$t.log || { tail -40 build-fuzz/fuzz_$$t.log; exit 1; }; \
+	  grep -E "stat::number_of_executed_units|stat::new_units_added" build-fuzz/fuzz_$$t.log; \
+	done
 
 # The main job: the paper's baseline design by the converged method (the answer) and by
 # the paper's own procedure (for comparison), with the time trace of Figs. 3-5; every
@@ -75,4 +112,4 @@ reproduce: build
 	@echo "Wrote the grids, figures and $(RESULTS)/summary.md"
 
 clean:
-	rm -rf $(BUILD_DIR)
+	rm -rf $(BUILD_DIR) build-asan build-fuzz

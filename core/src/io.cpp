@@ -6,11 +6,49 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <stdexcept>
 
 #include <unistd.h>
 
 namespace kite {
+
+std::string read_text_file(const std::string& path, std::string_view what) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw InputError(path + ": cannot open the " + std::string(what) + " for reading (" + std::strerror(errno) + ")");
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (in.bad()) throw InputError(path + ": cannot read the " + std::string(what));
+    return text;
+}
+
+namespace {
+
+template <class Json>
+Json parse_text(const std::string& text, std::string_view source) {
+    try {
+        return Json::parse(text);
+    } catch (const nlohmann::json::parse_error& e) {
+        // nlohmann's message is "[json.exception.parse_error.101] parse error at line L, column C: ..."
+        const std::string what = e.what();
+        const auto at = what.find("parse error");
+        throw InputError(std::string(source) + ": malformed JSON: " + (at == std::string::npos ? what : what.substr(at)));
+    } catch (const nlohmann::json::exception& e) {
+        // A number too large for a double (1e999) is out_of_range.406, not a parse error.
+        const std::string what = e.what();
+        const auto at = what.find("] ");
+        throw InputError(std::string(source) + ": malformed JSON: " + (at == std::string::npos ? what : what.substr(at + 2)));
+    }
+}
+
+}  // namespace
+
+nlohmann::json parse_json_text(const std::string& text, std::string_view source) {
+    return parse_text<nlohmann::json>(text, source);
+}
+
+nlohmann::ordered_json parse_json_text_ordered(const std::string& text, std::string_view source) {
+    return parse_text<nlohmann::ordered_json>(text, source);
+}
 
 AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {
     tmp_ = path_ + ".tmp." + std::to_string(::getpid());

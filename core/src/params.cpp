@@ -1,5 +1,7 @@
 #include "kite/params.hpp"
 
+#include "kite/io.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -215,18 +217,7 @@ void apply_json(Params& p, const nlohmann::json& j, std::string_view source) {
 }
 
 void apply_file(Params& p, const std::string& path) {
-    std::ifstream in(path);
-    if (!in) throw InputError(path + ": cannot open the parameter file for reading");
-    nlohmann::json j;
-    try {
-        j = nlohmann::json::parse(in);
-    } catch (const nlohmann::json::parse_error& e) {
-        // nlohmann's message is "[json.exception.parse_error.101] parse error at line L, column C: ..."
-        std::string what = e.what();
-        const auto at = what.find("parse error");
-        throw InputError(path + ": malformed JSON: " + (at == std::string::npos ? what : what.substr(at)));
-    }
-    apply_json(p, j, path);
+    apply_json(p, parse_json_text(read_text_file(path, "parameter file"), path), path);
 }
 
 void finalize(Params& p, std::string_view source) {

@@ -1,5 +1,7 @@
 #include "kite/study.hpp"
 
+#include "kite/io.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -31,7 +33,8 @@ struct Where {
 };
 
 void only_keys(const Json& j, const Where& w, std::initializer_list<const char*> allowed) {
-    for (const auto& [key, value] : j.items()) {
+    for (auto it = j.begin(); it != j.end(); ++it) {
+        const std::string& key = it.key();
         if (std::find_if(allowed.begin(), allowed.end(), [&](const char* a) { return key == a; }) != allowed.end())
             continue;
         std::string list;
@@ -229,17 +232,7 @@ Study parse_study(const Json& j, const std::string& source) {
 }
 
 Study load_study(const std::string& path) {
-    std::ifstream in(path);
-    if (!in) throw InputError(path + ": cannot open the study file for reading");
-    Json j;
-    try {
-        j = Json::parse(in);
-    } catch (const nlohmann::json::parse_error& e) {
-        const std::string what = e.what();
-        const auto at = what.find("parse error");
-        throw InputError(path + ": malformed JSON: " + (at == std::string::npos ? what : what.substr(at)));
-    }
-    return parse_study(j, path);
+    return parse_study(parse_json_text_ordered(read_text_file(path, "study file"), path), path);
 }
 
 std::vector<Params> expand(const Study& s) {

@@ -1,9 +1,19 @@
 // Output files that appear whole or not at all.
 #pragma once
 
+#include <nlohmann/json.hpp>
+
 #include <string>
+#include <string_view>
 
 namespace kite {
+
+// The whole content of a text file; an InputError naming `what` when it cannot be read.
+std::string read_text_file(const std::string& path, std::string_view what);
+// Parses JSON text; malformed JSON is an InputError naming `source` with the line and
+// column of the fault.
+nlohmann::json parse_json_text(const std::string& text, std::string_view source);
+nlohmann::ordered_json parse_json_text_ordered(const std::string& text, std::string_view source);
 
 // Writes to a temporary file beside `path` and renames it over `path` on commit(), so a
 // reader never sees a partial file and a failed run leaves no file behind. The
