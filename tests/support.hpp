@@ -42,6 +42,19 @@ inline fs::path scratch(const std::string& name) {
     return d;
 }
 
+// A result grid's text without the one figure that may differ between runs: the
+// timing, `"seconds": S` in its summary.
+inline std::string without_seconds(const std::string& grid) {
+    const std::string key = "\"seconds\": ";
+    std::string out;
+    std::size_t from = 0;
+    for (auto at = grid.find(key); at != std::string::npos; at = grid.find(key, from)) {
+        out.append(grid, from, at + key.size() - from).append("T");
+        from = grid.find_first_of(",}\n", at + key.size());
+    }
+    return out.append(grid, std::min(from, grid.size()), std::string::npos);
+}
+
 inline int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
 
 }  // namespace kite_test

@@ -45,6 +45,7 @@ TEST_CASE("Bad input: one line on stderr, exit status 2, nothing written") {
     const auto d = scratch("bad");
     std::ofstream(d / "malformed.json") << "{\"WLOAD\": 80,,}";
     std::ofstream(d / "unknown.json") << R"({"WLAOD": 80})";
+    std::ofstream(d / "huge.json") << R"({"WLOAD": 1e999})";
     struct Case {
         const char* args;
         std::vector<const char*> says;
@@ -56,6 +57,9 @@ TEST_CASE("Bad input: one line on stderr, exit status 2, nothing written") {
         {"simulate malformed.json", {"malformed.json", "malformed JSON", "line 1"}},
         {"simulate unknown.json", {"unknown.json", "WLAOD", "WLOAD"}},
         {"simulate missing.json", {"missing.json", "cannot open"}},
+        {"simulate .", {"is a directory", "parameter file"}},
+        {"simulate --set WLOAD=nan", {"WLOAD", "finite", "[0, 100000]"}},
+        {"simulate huge.json", {"huge.json", "malformed JSON", "1e999"}},
         {"simulate --method fast", {"--method", "paper", "converged"}},
         {"simulate --set theta_asc=40", {"theta_asc", "theta_dsc"}},
         {"simulate --trace no/such/dir/tr.csv", {"no/such/dir/tr.csv", "cannot write"}},

@@ -11,7 +11,6 @@
 #include <csignal>
 #include <map>
 #include <random>
-#include <regex>
 #include <thread>
 
 #include <fcntl.h>
@@ -46,9 +45,6 @@ int wait_status(pid_t pid, bool& signaled, int& sig) {
     return WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
 }
 
-std::string without_seconds(const std::string& grid) {
-    return std::regex_replace(grid, std::regex("\"seconds\": [0-9.e+-]+"), "\"seconds\": T");
-}
 
 int count_lines(const fs::path& p) { return fs::exists(p) ? lines(slurp(p)) : 0; }
 

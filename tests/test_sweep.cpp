@@ -9,7 +9,6 @@
 #include <atomic>
 #include <cmath>
 #include <fstream>
-#include <regex>
 #include <string>
 
 using namespace kite_test;
@@ -22,10 +21,6 @@ kite::Study study(const std::string& text) { return kite::parse_study(Json::pars
 
 double user(const kite::Params& p, const char* name) { return kite::get_user(p, *kite::find_param(name)); }
 
-// The grid's text without the one figure that may differ between runs: the timing.
-std::string without_seconds(const std::string& grid) {
-    return std::regex_replace(grid, std::regex("\"seconds\": [0-9.e+-]+"), "\"seconds\": T");
-}
 
 std::string grid_text(const kite::Study& s, const std::vector<kite::Params>& pts, const kite::SweepRun& run) {
     return without_seconds(kite::grid_json(s, pts, run).dump(2));
@@ -260,6 +255,7 @@ TEST_CASE("kite sweep writes the grid and CSV, resumes, and rejects bad study fi
         {"sweep empty.json", {"empty.json", "axes[0].values", "empty"}},
         {"sweep range.json", {"range.json", "axes[0].values[1]", "out of range"}},
         {"sweep missing.json", {"missing.json", "cannot open"}},
+        {"sweep .", {"is a directory", "study file"}},
         {"sweep s.json --output no/such/dir/g.json", {"no/such/dir/g.json", "cannot write"}},
         {"sweep s.json --threads -1", {"--threads"}},
         {"sweep", {"STUDY"}},

@@ -6,7 +6,8 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
-#include <iterator>
+#include <filesystem>
+#include <sstream>
 #include <stdexcept>
 
 #include <unistd.h>
@@ -14,11 +15,15 @@
 namespace kite {
 
 std::string read_text_file(const std::string& path, std::string_view what) {
+    const std::string kind(what);
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec)) throw InputError(path + ": is a directory, not a " + kind);
     std::ifstream in(path, std::ios::binary);
-    if (!in) throw InputError(path + ": cannot open the " + std::string(what) + " for reading (" + std::strerror(errno) + ")");
-    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    if (in.bad()) throw InputError(path + ": cannot read the " + std::string(what));
-    return text;
+    if (!in) throw InputError(path + ": cannot open the " + kind + " for reading (" + std::strerror(errno) + ")");
+    std::ostringstream text;
+    text << in.rdbuf();
+    if (in.bad()) throw InputError(path + ": cannot read the " + kind + " (" + std::strerror(errno) + ")");
+    return text.str();
 }
 
 namespace {

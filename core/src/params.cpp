@@ -166,7 +166,9 @@ double get_user(const Params& p, const ParamInfo& info) {
 
 void set_user(Params& p, const ParamInfo& info, double value, std::string_view source) {
     const std::string where = std::string(source) + ": " + std::string(info.name) + " = " + format_number(value);
-    if (!std::isfinite(value)) throw InputError(std::string(source) + ": " + std::string(info.name) + " must be a finite number");
+    if (!std::isfinite(value))
+        throw InputError(std::string(source) + ": " + std::string(info.name) + " must be a finite number in " +
+                         range_text(info) + " " + std::string(info.unit));
     const bool below = info.min_open ? value <= info.min : value < info.min;
     if (below || value > info.max)
         throw InputError(where + " is out of range; allowed " + range_text(info) + " " + std::string(info.unit));
