@@ -17,6 +17,16 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
 find_package(OpenMP REQUIRED)
+# NLopt: prefer the build with the C++ algorithms (Debian libnlopt-cxx-dev: NLopt::nlopt_cxx,
+# which has GN_AGS); its config file sits beside the plain C build's and has the same name.
+find_path(KITE_NLOPT_CXX_CONFIG_DIR NLoptConfig.cmake
+  PATH_SUFFIXES lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/nlopt_cxx lib/cmake/nlopt_cxx)
+find_package(NLopt 2.7 REQUIRED CONFIG HINTS ${KITE_NLOPT_CXX_CONFIG_DIR})
+if(TARGET NLopt::nlopt_cxx)
+  set(KITE_NLOPT_TARGET NLopt::nlopt_cxx)
+else()
+  set(KITE_NLOPT_TARGET NLopt::nlopt)
+endif()
 
 # Warnings for the project's own targets.
 add_library(kite_warnings INTERFACE)
@@ -27,6 +37,7 @@ target_compile_options(kite_warnings INTERFACE
   $<$<BOOL:${KITE_WARNINGS_AS_ERRORS}>:-Werror>)
 
 add_subdirectory(core)
+add_subdirectory(optimize)
 add_subdirectory(studies)
 
 if(KITE_BUILD_TESTS)

@@ -2,6 +2,7 @@
 add_executable(kite
   cli/main.cpp
   cli/params_cmd.cpp
-  cli/simulate_cmd.cpp)
-target_link_libraries(kite PRIVATE kite::core CLI11::CLI11 kite::warnings)
+  cli/simulate_cmd.cpp
+  cli/optimize_cmd.cpp)
+target_link_libraries(kite PRIVATE kite::core kite::optimize CLI11::CLI11 kite::warnings)
 set_target_properties(kite PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

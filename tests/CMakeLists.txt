@@ -8,8 +8,9 @@ add_executable(kite_tests
   test_params.cpp
   test_model.cpp
   test_simulate.cpp
-  test_cli.cpp)
-target_link_libraries(kite_tests PRIVATE kite_test_main kite::core Catch2::Catch2 kite::warnings)
+  test_cli.cpp
+  test_optimize.cpp)
+target_link_libraries(kite_tests PRIVATE kite_test_main kite::core kite::optimize Catch2::Catch2 kite::warnings)
 target_compile_definitions(kite_tests PRIVATE
   KITE_EXE="$<TARGET_FILE:kite>"
   KITE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

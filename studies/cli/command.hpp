@@ -29,6 +29,7 @@ struct Command {
 
 Command add_params(CLI::App& parent);
 Command add_simulate(CLI::App& parent);
+Command add_optimize(CLI::App& parent);
 
 // The footer that lists the statuses and the metrics, for commands that report them.
 std::string statuses_and_metrics_text();

@@ -1,0 +1,12 @@
+# The optimisation layer: decision variables by parameter name, objective, constraints,
+# NLopt's global and local algorithms, parallel multi-start. It knows the core only
+# through "parameters in, result out" and the parameter registry.
+add_library(kite_optimize
+  src/study.cpp
+  src/optimize.cpp
+  src/output.cpp)
+add_library(kite::optimize ALIAS kite_optimize)
+target_include_directories(kite_optimize PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(kite_optimize
+  PUBLIC kite::core
+  PRIVATE ${KITE_NLOPT_TARGET} OpenMP::OpenMP_CXX kite::warnings)

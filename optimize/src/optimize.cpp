@@ -1,0 +1,411 @@
+// Running an optimisation study with NLopt.
+//
+// NLopt works in normalised coordinates u in [0, 1]^n (x = lower + u (upper - lower)), so
+// tolerances and first steps are fractions of each variable's range whatever its unit.
+//
+// What NLopt sees (maximised):
+//   - a failed evaluation (the design did not converge, left the valid range, or was an
+//     invalid combination): -kFailedValue, and every constraint violated by kFailedValue;
+//   - with an algorithm that takes constraints (COBYLA, ISRES, ORIG_DIRECT, AGS): the
+//     objective, and each constraint's excess (metric - bound, in units of its scale);
+//   - with any other algorithm: the objective when every constraint is met, otherwise
+//     minus the total excess. The objectives (cp, power_W) are never negative, so every
+//     infeasible point ranks below every feasible one, and among infeasible points the
+//     less violated rank higher (a path back to the feasible region).
+// Whatever NLopt reports, the study's best is the best *feasible* evaluation in the
+// history, judged exactly (no tolerance), so a failure or a violation can never become
+// the answer.
+#include "kite/optimize.hpp"
+
+#include <nlopt.hpp>
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <map>
+#include <mutex>
+#include <sstream>
+
+namespace kite::opt {
+
+namespace {
+
+constexpr double kFailedValue = 1e6;
+
+std::uint64_t splitmix64(std::uint64_t x) {
+    x += 0x9E3779B97F4A7C15ULL;
+    x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    x = (x ^ (x >> 27)) * 0x94D049BB133111EBULL;
+    return x ^ (x >> 31);
+}
+
+// An independent seed for each stream (0: the global phase, k + 1: local start k).
+std::uint64_t derive_seed(std::uint64_t seed, std::uint64_t stream) { return splitmix64(splitmix64(seed) ^ stream); }
+
+// Uniform in [0, 1) from 53 bits, the same on every platform (std::uniform_real_distribution is not).
+double unit_uniform(std::uint64_t& state) {
+    state = splitmix64(state);
+    return static_cast<double>(state >> 11) * 0x1.0p-53;
+}
+
+Result default_simulate(const Params& p, Method m) { return simulate(p, m); }
+
+std::vector<double> to_x(const Study& s, const std::vector<double>& u) {
+    std::vector<double> x(u.size());
+    for (std::size_t i = 0; i < u.size(); ++i) {
+        const auto& v = s.variables[i];
+        x[i] = std::clamp(v.lower + std::clamp(u[i], 0.0, 1.0) * (v.upper - v.lower), v.lower, v.upper);
+    }
+    return x;
+}
+
+std::vector<double> to_u(const Study& s, const std::vector<double>& x) {
+    std::vector<double> u(x.size());
+    for (std::size_t i = 0; i < x.size(); ++i) {
+        const auto& v = s.variables[i];
+        u[i] = std::clamp((x[i] - v.lower) / (v.upper - v.lower), 0.0, 1.0);
+    }
+    return u;
+}
+
+std::vector<double> start_x(const Study& s) {
+    std::vector<double> x;
+    for (const auto& v : s.variables) x.push_back(v.start);
+    return x;
+}
+
+// The objective value and constraints of an evaluated design; never throws.
+void judge(const Study& s, Evaluation& e) {
+    e.objective.reset();
+    e.feasible = false;
+    e.violation = 0.0;
+    if (!e.succeeded) return;
+    const auto obj = e.metrics.get(s.objective);
+    if (!obj || !std::isfinite(*obj)) {
+        e.succeeded = false;
+        e.message = "the objective " + s.objective + " was not computed";
+        return;
+    }
+    for (const auto& c : s.constraints) {
+        const auto v = e.metrics.get(c.metric);
+        if (!v || !std::isfinite(*v)) {
+            e.succeeded = false;
+            e.message = "the constrained metric " + c.metric + " was not computed";
+            return;
+        }
+        e.violation += std::max(0.0, c.excess(*v));
+    }
+    e.objective = obj;
+    e.feasible = e.violation == 0.0;
+}
+
+Evaluation evaluate_params(const Study& s, const Params& p, std::vector<double> x, const Evaluator& evaluate) {
+    Evaluation e;
+    e.x = std::move(x);
+    e.params = p;
+    const Result r = evaluate ? evaluate(p, s.method) : default_simulate(p, s.method);
+    e.status = r.status;
+    e.status_text = std::string(status_name(r.status));
+    e.succeeded = is_success(r.status);
+    e.message = r.message;
+    e.metrics = r.metrics;
+    judge(s, e);
+    return e;
+}
+
+// Progress shared by the parallel runs.
+struct Shared {
+    std::mutex mutex;
+    int evaluations = 0;
+    std::optional<double> best;
+    const RunOptions* options = nullptr;
+
+    void report(const Evaluation& e) {
+        if (!options->progress) return;
+        const std::lock_guard lock(mutex);
+        ++evaluations;
+        if (e.feasible && (!best || *e.objective > *best)) best = e.objective;
+        options->progress(evaluations, best);
+    }
+};
+
+// One NLopt run: its own history, its own error slot.
+struct Run {
+    const Study* study = nullptr;
+    const Phase* phase = nullptr;
+    const Evaluator* evaluate = nullptr;
+    Shared* shared = nullptr;
+    std::string phase_name;
+    int start = 0;
+    nlopt::opt* opt = nullptr;
+
+    std::vector<Evaluation> history;
+    std::map<std::vector<double>, std::size_t> seen;  // NLopt asks for f and each c at the same x
+    std::exception_ptr error;
+    bool budget_exhausted = false;
+
+    // The evaluation at u, from the cache or new; nullptr when the budget is spent.
+    const Evaluation* at(const double* u) {
+        std::vector<double> key(u, u + study->variables.size());
+        if (const auto it = seen.find(key); it != seen.end()) return &history[it->second];
+        if (static_cast<int>(history.size()) >= phase->max_evaluations) {
+            budget_exhausted = true;
+            opt->force_stop();
+            return nullptr;
+        }
+        Evaluation e = evaluate_point(*study, to_x(*study, key), *evaluate);
+        e.phase = phase_name;
+        e.start = start;
+        history.push_back(std::move(e));
+        seen.emplace(std::move(key), history.size() - 1);
+        shared->report(history.back());
+        return &history.back();
+    }
+
+    double objective_value(const Evaluation& e) const {
+        if (!e.succeeded) return -kFailedValue;
+        if (phase->native_constraints || e.feasible) return *e.objective;
+        return -e.violation;
+    }
+
+    // pagmo2's pattern: nothing escapes into NLopt's C code; the exception is kept, NLopt is
+    // told to stop, and optimize() rethrows it afterwards.
+    static double objective(unsigned, const double* u, double*, void* data) {
+        auto* run = static_cast<Run*>(data);
+        try {
+            const Evaluation* e = run->at(u);
+            return e ? run->objective_value(*e) : -kFailedValue;
+        } catch (...) {
+            run->error = std::current_exception();
+            run->opt->force_stop();
+            return -kFailedValue;
+        }
+    }
+};
+
+struct ConstraintData {
+    Run* run;
+    std::size_t index;
+    static double value(unsigned, const double* u, double*, void* data) {
+        auto* c = static_cast<ConstraintData*>(data);
+        Run* run = c->run;
+        try {
+            const Evaluation* e = run->at(u);
+            if (!e || !e->succeeded) return kFailedValue;
+            const Constraint& k = run->study->constraints[c->index];
+            return k.excess(*e->metrics.get(k.metric));
+        } catch (...) {
+            run->error = std::current_exception();
+            run->opt->force_stop();
+            return kFailedValue;
+        }
+    }
+};
+
+// Better of two evaluations for the study: feasible beats infeasible; then the larger
+// objective (feasible) or the smaller violation (infeasible); failures rank last.
+bool better(const Evaluation& a, const Evaluation& b) {
+    if (a.feasible != b.feasible) return a.feasible;
+    if (a.feasible) return *a.objective > *b.objective;
+    if (a.succeeded != b.succeeded) return a.succeeded;
+    return a.succeeded && a.violation < b.violation;
+}
+
+struct RunOutput {
+    std::vector<Evaluation> history;
+    PhaseReport report;
+    std::exception_ptr error;
+};
+
+RunOutput run_phase(const Study& s, const Phase& ph, const std::string& name, int start, const std::vector<double>& x0,
+                    std::uint64_t seed, const Evaluator& evaluate, Shared& shared) {
+    const unsigned n = static_cast<unsigned>(s.variables.size());
+    nlopt::opt opt(static_cast<nlopt::algorithm>(ph.code), n);
+    Run run;
+    run.study = &s;
+    run.phase = &ph;
+    run.evaluate = &evaluate;
+    run.shared = &shared;
+    run.phase_name = name;
+    run.start = start;
+    run.opt = &opt;
+    run.history.reserve(static_cast<std::size_t>(ph.max_evaluations));
+
+    std::vector<ConstraintData> cdata;
+    cdata.reserve(s.constraints.size());
+    opt.set_lower_bounds(std::vector<double>(n, 0.0));
+    opt.set_upper_bounds(std::vector<double>(n, 1.0));
+    opt.set_max_objective(&Run::objective, &run);
+    if (ph.native_constraints)
+        for (std::size_t i = 0; i < s.constraints.size(); ++i) {
+            cdata.push_back({&run, i});
+            opt.add_inequality_constraint(&ConstraintData::value, &cdata.back(), 0.0);
+        }
+    opt.set_maxeval(ph.max_evaluations);
+    opt.set_xtol_abs(ph.xtol);
+    opt.set_ftol_rel(ph.ftol_rel);
+    if (ph.ftol_abs > 0.0) opt.set_ftol_abs(ph.ftol_abs);
+    if (ph.stop_value) opt.set_stopval(*ph.stop_value);
+    if (ph.algorithm.starts_with("LN_")) opt.set_initial_step(ph.initial_step);
+
+    RunOutput out;
+    out.report.phase = name;
+    out.report.start = start;
+    out.report.algorithm = ph.algorithm;
+    out.report.x0 = x0;
+
+    std::vector<double> u = to_u(s, x0);
+    double f = 0.0;
+    nlopt::result res = nlopt::FAILURE;
+    nlopt::srand(seed);  // NLopt's generator is thread-local: each run seeds its own
+    try {
+        res = opt.optimize(u, f);
+    } catch (const nlopt::forced_stop&) {
+        res = nlopt::FORCED_STOP;
+    } catch (const nlopt::roundoff_limited&) {
+        res = nlopt::ROUNDOFF_LIMITED;
+    } catch (const std::invalid_argument&) {
+        res = nlopt::INVALID_ARGS;
+    } catch (const std::bad_alloc&) {
+        res = nlopt::OUT_OF_MEMORY;
+    } catch (const std::runtime_error&) {
+        res = nlopt::FAILURE;
+    }
+    if (res == nlopt::FORCED_STOP && run.budget_exhausted && !run.error) res = nlopt::MAXEVAL_REACHED;
+    out.error = run.error;
+    if (!out.error && res == nlopt::INVALID_ARGS)
+        out.error = std::make_exception_ptr(InputError(
+            s.file + ": " + name + ".algorithm: NLopt rejected " + ph.algorithm + " with these settings (" +
+            std::to_string(n) + " variable(s)" + (ph.native_constraints ? ", constraints" : "") +
+            "); choose another algorithm"));
+    out.report.result = nlopt_result_to_string(static_cast<nlopt_result>(res));
+    out.report.evaluations = static_cast<int>(run.history.size());
+    for (const auto& e : run.history)
+        if (e.feasible && (!out.report.best_objective || *e.objective > *out.report.best_objective))
+            out.report.best_objective = e.objective;
+    out.history = std::move(run.history);
+    return out;
+}
+
+}  // namespace
+
+Evaluation evaluate_point(const Study& s, const std::vector<double>& x, const Evaluator& evaluate) {
+    Params p = s.base;
+    std::vector<double> used = x;
+    try {
+        for (std::size_t i = 0; i < s.variables.size(); ++i) {
+            const auto& v = s.variables[i];
+            double value = std::clamp(x[i], v.lower, v.upper);
+            if (v.info->kind == Kind::integer) value = std::round(value);
+            used[i] = value;
+            set_user(p, *v.info, value, "variable " + v.name);
+        }
+        finalize(p, "design");
+    } catch (const InputError& err) {
+        Evaluation e;
+        e.x = used;
+        e.params = p;
+        e.status_text = "invalid_parameters";
+        e.message = err.what();
+        return e;
+    }
+    return evaluate_params(s, p, used, evaluate);
+}
+
+Outcome optimize(const Study& s, const RunOptions& options) {
+    const auto t0 = std::chrono::steady_clock::now();
+    Shared shared;
+    shared.options = &options;
+    const Evaluator& evaluate = options.evaluate;
+
+    Outcome out;
+    {
+        std::vector<double> xb;
+        for (const auto& v : s.variables) xb.push_back(get_user(s.base, *v.info));
+        out.baseline = evaluate_params(s, s.base, xb, evaluate);
+        out.baseline.phase = "baseline";
+    }
+
+    std::vector<double> local_start = start_x(s);
+    if (s.global) {
+        RunOutput g = run_phase(s, *s.global, "global", 0, start_x(s), derive_seed(s.seed, 0), evaluate, shared);
+        if (g.error) std::rethrow_exception(g.error);
+        if (!g.history.empty()) {
+            const auto it = std::min_element(g.history.begin(), g.history.end(),
+                                             [](const Evaluation& a, const Evaluation& b) { return better(a, b); });
+            if (it->succeeded) local_start = it->x;
+        }
+        out.history = std::move(g.history);
+        out.phases.push_back(std::move(g.report));
+    }
+
+    if (s.local) {
+        const int starts = s.starts;
+        std::vector<std::vector<double>> x0(static_cast<std::size_t>(starts), local_start);
+        for (int k = 1; k < starts; ++k) {
+            std::uint64_t state = derive_seed(s.seed, static_cast<std::uint64_t>(k) + 1);
+            for (std::size_t i = 0; i < s.variables.size(); ++i) {
+                const auto& v = s.variables[i];
+                x0[k][i] = v.lower + unit_uniform(state) * (v.upper - v.lower);
+            }
+        }
+        // Pre-sized results; each start writes only its own slot, so any thread count gives
+        // the same outcome.
+        std::vector<RunOutput> runs(static_cast<std::size_t>(starts));
+        const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+        for (int k = 0; k < starts; ++k) {
+            try {
+                runs[k] = run_phase(s, *s.local, "local", k, x0[k], derive_seed(s.seed, static_cast<std::uint64_t>(k) + 1),
+                                    evaluate, shared);
+            } catch (...) {
+                runs[k].error = std::current_exception();
+            }
+        }
+        for (auto& r : runs)
+            if (r.error) std::rethrow_exception(r.error);
+        for (auto& r : runs) {
+            for (auto& e : r.history) out.history.push_back(std::move(e));
+            out.phases.push_back(std::move(r.report));
+        }
+    }
+
+    for (std::size_t i = 0; i < out.history.size(); ++i)
+        if (out.history[i].feasible && (!out.best || *out.history[i].objective > *out.history[*out.best].objective))
+            out.best = i;
+    if (!out.phases.empty()) out.result = out.phases.back().result;
+    if (out.best) {
+        const auto& b = out.history[*out.best];
+        for (const auto& ph : out.phases)
+            if (ph.phase == b.phase && ph.start == b.start) out.result = ph.result;
+    }
+    out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return out;
+}
+
+std::vector<StepOutcome> run_continuation(const Study& study, const RunOptions& options) {
+    std::vector<StepOutcome> steps;
+    if (!study.continuation) {
+        steps.push_back({0.0, optimize(study, options)});
+        return steps;
+    }
+    const Continuation& c = *study.continuation;
+    std::optional<std::vector<double>> warm;
+    for (std::size_t i = 0; i < c.values.size(); ++i) {
+        Study st = study;
+        st.continuation.reset();
+        const std::string where = study.file + ": continuation.values[" + std::to_string(i) + "]";
+        set_user(st.base, *c.info, c.values[i], where);
+        finalize(st.base, where);
+        if (warm)
+            for (std::size_t k = 0; k < st.variables.size(); ++k) st.variables[k].start = (*warm)[k];
+        StepOutcome step{c.values[i], optimize(st, options)};
+        if (step.outcome.best) warm = step.outcome.history[*step.outcome.best].x;
+        steps.push_back(std::move(step));
+    }
+    return steps;
+}
+
+}  // namespace kite::opt
