@@ -57,5 +57,20 @@ reproduce: build
 	  --output $(RESULTS)/baseline_paper.json > /dev/null
 	@echo "Wrote $(RESULTS)/baseline_converged.json, $(RESULTS)/baseline_paper.json, $(RESULTS)/baseline_trace.csv"
 
+# The design optimisations (studies/optimize, README "Optimisation") into results/optimize/:
+# (a) the best load at the baseline, (b) load, counterweight and the angle-of-attack schedule
+# at V0 = 6 m/s with a tether that never pushes, (c) the optimal power curve, V0 = 4-10 m/s,
+# also as a result grid (JSON and CSV) for the plots. About two minutes on two cores.
+OPT_RESULTS ?= results/optimize
+.PHONY: reproduce-optimize
+reproduce: reproduce-optimize
+reproduce-optimize: build
+	@mkdir -p $(OPT_RESULTS)
+	$(KITE) optimize studies/optimize/best_load.json --output $(OPT_RESULTS)/best_load.json
+	$(KITE) optimize studies/optimize/design_v6.json --output $(OPT_RESULTS)/design_v6.json
+	$(KITE) optimize studies/optimize/power_curve.json --output $(OPT_RESULTS)/power_curve.json \
+	  --grid $(OPT_RESULTS)/power_curve_grid.json
+	@echo "Wrote $(OPT_RESULTS)/best_load.json, design_v6.json, power_curve.json, power_curve_grid.json, power_curve_grid.csv"
+
 clean:
 	rm -rf $(BUILD_DIR)

@@ -33,6 +33,9 @@ namespace kite::opt {
 namespace {
 
 constexpr double kFailedValue = 1e6;
+// Local starts taken from the global phase's history lie at least this far apart (Euclidean,
+// in the box normalised to [0, 1]^n).
+constexpr double kMinStartSeparation = 0.05;
 
 std::uint64_t splitmix64(std::uint64_t x) {
     x += 0x9E3779B97F4A7C15ULL;
@@ -328,14 +331,28 @@ Outcome optimize(const Study& s, const RunOptions& options) {
         out.baseline.phase = "baseline";
     }
 
-    std::vector<double> local_start = start_x(s);
+    // Where the local starts begin: after a global phase, at its best points that succeeded
+    // (best first, each at least kMinStartSeparation from the ones chosen before, in the
+    // normalised box); otherwise, and for any starts left over, start 0 at the study's start
+    // and the others at points drawn uniformly from the box with their own seeds.
+    std::vector<std::vector<double>> chosen;
     if (s.global) {
         RunOutput g = run_phase(s, *s.global, "global", 0, start_x(s), derive_seed(s.seed, 0), evaluate, shared);
         if (g.error) std::rethrow_exception(g.error);
-        if (!g.history.empty()) {
-            const auto it = std::min_element(g.history.begin(), g.history.end(),
-                                             [](const Evaluation& a, const Evaluation& b) { return better(a, b); });
-            if (it->succeeded) local_start = it->x;
+        std::vector<std::size_t> order(g.history.size());
+        for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+        std::stable_sort(order.begin(), order.end(),
+                         [&](std::size_t a, std::size_t b) { return better(g.history[a], g.history[b]); });
+        for (const std::size_t i : order) {
+            if (static_cast<int>(chosen.size()) >= s.starts || !g.history[i].succeeded) break;
+            const std::vector<double> u = to_u(s, g.history[i].x);
+            const bool apart = std::all_of(chosen.begin(), chosen.end(), [&](const std::vector<double>& c) {
+                const std::vector<double> uc = to_u(s, c);
+                double d2 = 0.0;
+                for (std::size_t k = 0; k < u.size(); ++k) d2 += (u[k] - uc[k]) * (u[k] - uc[k]);
+                return d2 >= kMinStartSeparation * kMinStartSeparation;
+            });
+            if (apart) chosen.push_back(g.history[i].x);
         }
         out.history = std::move(g.history);
         out.phases.push_back(std::move(g.report));
@@ -343,12 +360,15 @@ Outcome optimize(const Study& s, const RunOptions& options) {
 
     if (s.local) {
         const int starts = s.starts;
-        std::vector<std::vector<double>> x0(static_cast<std::size_t>(starts), local_start);
-        for (int k = 1; k < starts; ++k) {
-            std::uint64_t state = derive_seed(s.seed, static_cast<std::uint64_t>(k) + 1);
-            for (std::size_t i = 0; i < s.variables.size(); ++i) {
-                const auto& v = s.variables[i];
-                x0[k][i] = v.lower + unit_uniform(state) * (v.upper - v.lower);
+        std::vector<std::vector<double>> x0(static_cast<std::size_t>(starts));
+        for (int k = 0; k < starts; ++k) {
+            if (k < static_cast<int>(chosen.size())) {
+                x0[k] = chosen[k];
+            } else if (k == 0) {
+                x0[k] = start_x(s);
+            } else {
+                std::uint64_t state = derive_seed(s.seed, static_cast<std::uint64_t>(k) + 1);
+                for (const auto& v : s.variables) x0[k].push_back(v.lower + unit_uniform(state) * (v.upper - v.lower));
             }
         }
         // Pre-sized results; each start writes only its own slot, so any thread count gives

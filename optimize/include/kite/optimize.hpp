@@ -77,7 +77,10 @@ struct Study {
     std::string objective = "cp";   // "cp" or "power_W", maximised
     std::vector<Constraint> constraints;
     std::optional<Phase> global;    // run once over the whole box
-    std::optional<Phase> local;     // run from `starts` points, in parallel
+    // Run from `starts` points, in parallel: after a global phase, from its best distinct
+    // points that succeeded (best first); then (or without a global phase) start 0 from the
+    // variables' start and the rest from uniform random points, each with its own seed.
+    std::optional<Phase> local;
     int starts = 1;
     std::uint64_t seed = 0;
     std::optional<Continuation> continuation;
