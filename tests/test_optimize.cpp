@@ -353,3 +353,39 @@ TEST_CASE("kite optimize writes the documented output and exits 2 on a bad study
     CHECK(missing.status == 2);
     CHECK(missing.err.find("nosuch.json") != std::string::npos);
 }
+
+TEST_CASE("The shipped studies and the README's complete example are valid studies") {
+    const fs::path dir = fs::path(KITE_SOURCE_DIR) / "studies" / "optimize";
+    int n = 0;
+    for (const auto& f : fs::directory_iterator(dir)) {
+        if (f.path().extension() != ".json") continue;
+        INFO(f.path().string());
+        CHECK_NOTHROW(opt::load_study(f.path().string()));
+        ++n;
+    }
+    CHECK(n >= 3);
+
+    const std::string readme = slurp(fs::path(KITE_SOURCE_DIR) / "README.md");
+    const auto section = readme.find("### Study files");
+    REQUIRE(section != std::string::npos);
+    const auto open = readme.find("```json\n", section);
+    const auto close = readme.find("```\n", open + 8);
+    REQUIRE(open != std::string::npos);
+    REQUIRE(close != std::string::npos);
+    auto example = ordered_json::parse(readme.substr(open + 8, close - open - 8));
+    CHECK_NOTHROW(opt::parse_study(example, "README example", dir.string()));
+    auto shipped = ordered_json::parse(slurp(dir / "design_v6.json"));
+    example.erase("description");
+    shipped.erase("description");
+    CHECK(example == shipped);
+    for (const char* key : {"description", "base", "method", "variables", "objective", "constraints", "global", "local",
+                            "starts", "seed", "continuation", "algorithm", "max_evaluations", "xtol", "ftol_rel",
+                            "ftol_abs", "stop_value", "initial_step"}) {
+        INFO(key);
+        CHECK(readme.find(std::string("`") + key + "`") != std::string::npos);
+    }
+    for (const auto& a : opt::algorithm_names()) {
+        INFO(a);
+        CHECK((readme.find("`" + a + "`") != std::string::npos || a.find("_NOSCAL") != std::string::npos));
+    }
+}
