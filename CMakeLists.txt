@@ -17,15 +17,19 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
 find_package(OpenMP REQUIRED)
-# NLopt: prefer the build with the C++ algorithms (Debian libnlopt-cxx-dev: NLopt::nlopt_cxx,
-# which has GN_AGS); its config file sits beside the plain C build's and has the same name.
-find_path(KITE_NLOPT_CXX_CONFIG_DIR NLoptConfig.cmake
-  PATH_SUFFIXES lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/nlopt_cxx lib/cmake/nlopt_cxx)
-find_package(NLopt 2.7 REQUIRED CONFIG HINTS ${KITE_NLOPT_CXX_CONFIG_DIR})
+# NLopt. Debian installs two builds with config files of the same name: the plain C one
+# (NLopt::nlopt) and, from libnlopt-cxx-dev, the one with the C++ algorithms (GN_AGS, StoGO)
+# as libnlopt_cxx. Prefer the latter whichever config file CMake finds.
+find_package(NLopt 2.7 REQUIRED CONFIG)
 if(TARGET NLopt::nlopt_cxx)
   set(KITE_NLOPT_TARGET NLopt::nlopt_cxx)
 else()
-  set(KITE_NLOPT_TARGET NLopt::nlopt)
+  find_library(KITE_NLOPT_CXX_LIBRARY nlopt_cxx)
+  if(KITE_NLOPT_CXX_LIBRARY)
+    set(KITE_NLOPT_TARGET ${KITE_NLOPT_CXX_LIBRARY})
+  else()
+    set(KITE_NLOPT_TARGET NLopt::nlopt)
+  endif()
 endif()
 
 # Warnings for the project's own targets.

@@ -389,3 +389,49 @@ TEST_CASE("The shipped studies and the README's complete example are valid studi
         CHECK((readme.find("`" + a + "`") != std::string::npos || a.find("_NOSCAL") != std::string::npos));
     }
 }
+
+TEST_CASE("Every offered algorithm runs on one and on two variables, with and without constraints") {
+    // An analytic stand-in for the simulator: cp peaks at WLOAD = 110 N, WCTR = 250 N; the
+    // "tension" constraint cuts the peak off (feasible for WCTR >= 300 N).
+    const opt::Evaluator bowl = [](const Params& p, Method) {
+        Result r;
+        r.status = Status::converged;
+        const double a = (p.WLOAD - 110.0) / 100.0, b = (p.WCTR - 250.0) / 500.0;
+        r.metrics.set("power_W", 1000.0 * (1.0 - a * a - b * b));
+        r.metrics.set("cp", 0.08 * (1.0 - a * a - b * b));
+        r.metrics.set("tension_min_N", p.WCTR - 300.0);
+        return r;
+    };
+    for (const auto& algorithm : opt::algorithm_names()) {
+        const bool global = algorithm.starts_with("GN_");
+        for (const bool two : {false, true}) {
+            for (const bool constrained : {false, true}) {
+                if (constrained && !two) continue;
+                std::string text = std::string(R"({"variables": [{"name": "WLOAD", "lower": 20, "upper": 200})") +
+                                   (two ? R"(, {"name": "WCTR", "lower": 0, "upper": 600})" : "") + R"(], "objective": "cp")" +
+                                   (constrained ? R"(, "constraints": ["tension_min_N >= 0"])" : "") + ", \"" +
+                                   (global ? "global" : "local") + R"(": {"algorithm": ")" + algorithm +
+                                   R"(", "max_evaluations": 300}, "seed": 3})";
+                INFO(algorithm << (two ? ", two variables" : ", one variable") << (constrained ? ", constrained" : ""));
+                if (algorithm == "LN_NEWUOA_BOUND" && !two) {
+                    CHECK(error_of(text).find(" 2 ") != std::string::npos);  // the limit, said up front
+                    continue;
+                }
+                const opt::Study s = study_from(text);
+                const opt::Outcome o = opt::optimize(s, opts(1, bowl));
+                CHECK(o.history.size() <= 300);
+                REQUIRE(o.best);
+                const auto& b = o.history[*o.best];
+                INFO("result " << o.result << ", best cp " << *b.objective << " at WLOAD " << b.x[0] << ", evaluations "
+                               << o.history.size());
+                CHECK(o.result.find("FAILURE") == std::string::npos);
+                CHECK(o.result != "INVALID_ARGS");
+                // Feasible optimum: cp 0.08 at (110, 250) free; at WCTR = 300 N with the constraint.
+                const double expected = constrained ? 0.08 * (1.0 - 0.01) : 0.08;
+                CHECK(*b.objective <= expected + 1e-12);
+                CHECK(*b.objective >= expected - 0.01);
+                if (constrained) CHECK(b.x[1] >= 300.0);
+            }
+        }
+    }
+}

@@ -281,8 +281,8 @@ RunOutput run_phase(const Study& s, const Phase& ph, const std::string& name, in
     if (!out.error && res == nlopt::INVALID_ARGS)
         out.error = std::make_exception_ptr(InputError(
             s.file + ": " + name + ".algorithm: NLopt rejected " + ph.algorithm + " with these settings (" +
-            std::to_string(n) + " variable(s)" + (ph.native_constraints ? ", constraints" : "") +
-            "); choose another algorithm"));
+            std::to_string(n) + " variable(s)" + (ph.native_constraints ? ", constraints" : "") + ")" +
+            (opt.get_errmsg() ? std::string(": ") + opt.get_errmsg() : std::string()) + "; choose another algorithm"));
     out.report.result = nlopt_result_to_string(static_cast<nlopt_result>(res));
     out.report.evaluations = static_cast<int>(run.history.size());
     for (const auto& e : run.history)

@@ -298,8 +298,16 @@ Study parse_study(const json& j, std::string_view source, const std::string& bas
     if (j.contains("global")) s.global = read_phase(r, j["global"], "global", constrained);
     if (j.contains("local")) s.local = read_phase(r, j["local"], "local", constrained);
     if (!s.global && !s.local) r.fail("global", "missing: a study needs a global phase, a local phase or both");
-    if (s.global && s.global->algorithm == "GN_AGS" && s.variables.size() > 10)
-        r.fail("global.algorithm", "GN_AGS takes at most 10 variables, the study has " + std::to_string(s.variables.size()));
+    // Dimension limits NLopt enforces only once running: refuse them here, with the reason.
+    const std::size_t n = s.variables.size();
+    for (const auto* ph : {s.global ? &*s.global : nullptr, s.local ? &*s.local : nullptr}) {
+        if (!ph) continue;
+        const std::string key = ph == (s.global ? &*s.global : nullptr) ? "global.algorithm" : "local.algorithm";
+        if (ph->algorithm == "GN_AGS" && n > 10)
+            r.fail(key, "GN_AGS takes at most 10 variables, the study has " + std::to_string(n));
+        if (ph->algorithm == "LN_NEWUOA_BOUND" && n < 2)
+            r.fail(key, "LN_NEWUOA_BOUND needs at least 2 variables; with one, use LN_BOBYQA or LN_COBYLA");
+    }
     if (j.contains("starts")) s.starts = static_cast<int>(r.integer_in(j["starts"], "starts", 1, 10000));
     if (s.starts > 1 && !s.local) r.fail("starts", std::to_string(s.starts) + " starts need a local phase; add \"local\" or set starts to 1");
     if (j.contains("seed")) s.seed = static_cast<std::uint64_t>(r.integer_in(j["seed"], "seed", 0, 4294967295LL));
