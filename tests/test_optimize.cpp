@@ -344,6 +344,26 @@ TEST_CASE("kite optimize writes the documented output and exits 2 on a bad study
     CHECK(std::count(bad.err.begin(), bad.err.end(), '\n') == 1);
     CHECK(!fs::exists(d / "bad_out.json"));
 
+    // The four kinds of bad study the issue names, end to end.
+    const std::vector<std::pair<std::string, std::string>> bad_cases{
+        {R"({"variables": [{"name": "WLOADS", "lower": 60, "upper": 140}], "objective": "cp", "local": {"algorithm": "LN_BOBYQA"}})",
+         "variables[0].name: unknown parameter 'WLOADS'; did you mean WLOAD"},
+        {R"({"variables": [{"name": "WLOAD", "lower": 160, "upper": 140}], "objective": "cp", "local": {"algorithm": "LN_BOBYQA"}})",
+         "variables[0].lower: 160 must be below upper = 140"},
+        {R"({"variables": [{"name": "WLOAD", "lower": 60, "upper": 140}], "objective": "cp", "global": {"algorithm": "DIRECT"}})",
+         "global.algorithm: unknown algorithm 'DIRECT'; allowed: GN_DIRECT,"},
+        {R"({"variables": [{"name": "WLOAD", "lower": 60, "upper": 140}], "objective": "cp", "constraints": ["tension_N >= 0"], "local": {"algorithm": "LN_BOBYQA"}})",
+         "constraints[0]: 'tension_N >= 0': unknown metric 'tension_N'; allowed: power_W, cp,"}};
+    for (const auto& [text, says] : bad_cases) {
+        std::ofstream(d / "bad2.json") << text;
+        const Run b = kite_cli("optimize bad2.json --output bad2_out.json", d);
+        INFO(b.err);
+        CHECK(b.status == 2);
+        CHECK(b.err.find("kite optimize: bad2.json: " + says) != std::string::npos);
+        CHECK(std::count(b.err.begin(), b.err.end(), '\n') == 1);
+        CHECK(!fs::exists(d / "bad2_out.json"));
+    }
+
     const Run unwritable = kite_cli("optimize study.json --output no/such/dir/out.json", d);
     CHECK(unwritable.status == 2);
     CHECK(unwritable.err.find("no/such/dir/out.json") != std::string::npos);
