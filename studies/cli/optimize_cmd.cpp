@@ -95,7 +95,7 @@ int run_optimize(const OptimizeOptions& o) {
             const auto now = std::chrono::steady_clock::now();
             if (now - last < std::chrono::milliseconds(200)) return;
             last = now;
-            std::cerr << "\r  " << n << " evaluations, best " << study.objective << ' '
+            std::cerr << "\r  evaluations: " << n << ", best " << study.objective << ' '
                       << (best ? fmt(*best) : std::string("(none feasible yet)")) << "   " << std::flush;
         };
 
