@@ -68,9 +68,9 @@ reproduce-optimize: build
 	@mkdir -p $(OPT_RESULTS)
 	$(KITE) optimize studies/optimize/best_load.json --output $(OPT_RESULTS)/best_load.json
 	$(KITE) optimize studies/optimize/design_v6.json --output $(OPT_RESULTS)/design_v6.json
-	$(KITE) optimize studies/optimize/power_curve.json --output $(OPT_RESULTS)/power_curve.json \
-	  --grid $(OPT_RESULTS)/power_curve_grid.json
-	@echo "Wrote $(OPT_RESULTS)/best_load.json, design_v6.json, power_curve.json, power_curve_grid.json, power_curve_grid.csv"
+	$(KITE) optimize studies/optimize/power_curve.json --output $(OPT_RESULTS)/power_curve_outcome.json \
+	  --grid $(OPT_RESULTS)/power_curve.json
+	@echo "Wrote $(OPT_RESULTS)/best_load.json, design_v6.json, power_curve.json (grid), power_curve.csv, power_curve_outcome.json"
 
 clean:
 	rm -rf $(BUILD_DIR)

@@ -270,7 +270,8 @@ TEST_CASE("A continuation warm-starts each step from the previous optimum and wr
     CHECK(grid["points"][1]["metrics"].contains("power_W"));
     const std::string csv = opt::grid_csv(s, steps);
     CHECK(std::count(csv.begin(), csv.end(), '\n') == 4);
-    CHECK(csv.rfind("AK,AR,", 0) == 0);
+    CHECK(csv.rfind("index,V0,WLOAD,status,power_W,cp,", 0) == 0);
+    CHECK(csv.find("\n1,6.0,") != std::string::npos);
 }
 
 TEST_CASE("Bad studies get one clear line naming the file, the key, the value and what is allowed") {

@@ -11,6 +11,8 @@ namespace {
 
 using ojson = nlohmann::ordered_json;
 
+constexpr const char* kNoFeasible = "no feasible design was found at this step";
+
 ojson variables_json(const Study& s, const std::vector<double>& x) {
     ojson j = ojson::object();
     for (std::size_t i = 0; i < s.variables.size() && i < x.size(); ++i) j[s.variables[i].name] = x[i];
@@ -155,6 +157,7 @@ ojson grid_json(const Study& s, const std::vector<StepOutcome>& steps) {
             ++converged;
         } else {
             p["status"] = "infeasible";
+            p["message"] = kNoFeasible;
             p["metrics"] = ojson::object();
             ++failed;
         }
@@ -167,35 +170,34 @@ ojson grid_json(const Study& s, const std::vector<StepOutcome>& steps) {
 }
 
 std::string grid_csv(const Study& s, const std::vector<StepOutcome>& steps) {
+    // The sweep's CSV layout: index, the parameters that vary (the continuation's, then the
+    // decision variables), status, every metric, message.
+    std::vector<const ParamInfo*> varying;
+    if (s.continuation) varying.push_back(s.continuation->info);
+    for (const auto& v : s.variables) varying.push_back(v.info);
+    const auto number = [](double v) { return ojson(v).dump(); };
     std::ostringstream out;
-    out.precision(17);
-    const auto& names = metric_names();
-    bool first = true;
-    for (const auto& info : registry()) {
-        out << (first ? "" : ",") << info.name;
-        first = false;
-    }
+    out << "index";
+    for (const auto* p : varying) out << ',' << p->name;
     out << ",status";
-    for (const auto m : names) out << ',' << m;
-    out << '\n';
-    for (const auto& st : steps) {
+    for (const auto m : metric_names()) out << ',' << m;
+    out << ",message\n";
+    for (std::size_t i = 0; i < steps.size(); ++i) {
+        const StepOutcome& st = steps[i];
         const Params p = step_params(s, st);
-        first = true;
-        for (const auto& info : registry()) {
-            out << (first ? "" : ",") << get_user(p, info);
-            first = false;
-        }
+        out << i;
+        for (const auto* info : varying) out << ',' << number(get_user(p, *info));
         if (!st.outcome.best) {
-            out << ",infeasible" << std::string(names.size(), ',') << '\n';
+            out << ",infeasible" << std::string(metric_names().size(), ',') << ",\"" << kNoFeasible << "\"\n";
             continue;
         }
         const Evaluation& b = st.outcome.history[*st.outcome.best];
         out << ',' << b.status_text;
-        for (const auto m : names) {
+        for (const auto m : metric_names()) {
             out << ',';
-            if (const auto v = b.metrics.get(m)) out << *v;
+            if (const auto v = b.metrics.get(m)) out << number(*v);
         }
-        out << '\n';
+        out << ",\n";
     }
     return out.str();
 }

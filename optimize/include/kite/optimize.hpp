@@ -175,7 +175,8 @@ nlohmann::ordered_json continuation_to_json(const Study& study, const std::vecto
 // format: {"study", "points": [{"parameters", "status", "metrics"}], "summary"}. A step
 // with no feasible point is written with status "infeasible" and no metrics.
 nlohmann::ordered_json grid_json(const Study& study, const std::vector<StepOutcome>& steps);
-// The same grid as CSV: every parameter, status, then every metric name (empty when absent).
+// The same grid as CSV, in the sweep's layout: index, the parameters that vary (the
+// continuation's, then the variables), status, every metric (empty when absent), message.
 std::string grid_csv(const Study& study, const std::vector<StepOutcome>& steps);
 
 }  // namespace kite::opt
