@@ -370,6 +370,15 @@ TEST_CASE("kite optimize writes the documented output and exits 2 on a bad study
     CHECK(unwritable.err.find("no/such/dir/out.json") != std::string::npos);
     CHECK(unwritable.out.empty());
 
+    std::ofstream(d / "huge.json") << R"({"variables": [{"name": "WLOAD", "lower": 1e999, "upper": 140}]})";
+    std::ofstream(d / "broken.json") << R"({"variables": [)";
+    for (const char* f : {"huge.json", "broken.json"}) {
+        const Run b = kite_cli(std::string("optimize ") + f, d);
+        INFO(b.err);
+        CHECK(b.status == 2);
+        CHECK(b.err.find(std::string(f) + ": malformed JSON: ") != std::string::npos);
+    }
+
     const Run missing = kite_cli("optimize nosuch.json", d);
     CHECK(missing.status == 2);
     CHECK(missing.err.find("nosuch.json") != std::string::npos);
@@ -455,4 +464,35 @@ TEST_CASE("Every offered algorithm runs on one and on two variables, with and wi
             }
         }
     }
+}
+
+TEST_CASE("Any registry parameter can be a variable: angles in degrees, integers rounded, IAD following Eq. 14") {
+    const opt::Study s = study_from(R"({"variables": [
+        {"name": "alpha_asc", "lower": 10, "upper": 30},
+        {"name": "paper_cycles", "lower": 1, "upper": 20},
+        {"name": "WCTR", "lower": 100, "upper": 500}],
+      "objective": "power_W", "method": "paper",
+      "local": {"algorithm": "LN_NELDERMEAD", "max_evaluations": 40}})");
+    CHECK(s.method == Method::paper);
+    std::vector<Params> seen;
+    const opt::Evaluator record = [&seen](const Params& p, Method m) {
+        CHECK(m == Method::paper);
+        seen.push_back(p);
+        Result r;
+        r.status = Status::completed;
+        r.metrics.set("power_W", 1000.0 - (p.alpha_asc / deg - 22.0) * (p.alpha_asc / deg - 22.0) - p.paper_cycles);
+        return r;
+    };
+    const opt::Outcome o = opt::optimize(s, opts(1, record));
+    REQUIRE(o.best);
+    REQUIRE(seen.size() > 10);
+    for (const auto& p : seen) {
+        CHECK(p.paper_cycles == std::round(p.paper_cycles));
+        CHECK(p.alpha_asc / deg >= 10.0 - 1e-12);
+        CHECK(p.alpha_asc / deg <= 30.0 + 1e-12);
+        CHECK(p.IAD == Approx(iad_eq14(p)));  // recomputed as WCTR moves
+    }
+    const auto& b = o.history[*o.best];
+    CHECK(b.x[0] == Approx(22.0).margin(0.5));
+    CHECK(b.params.alpha_asc == Approx(b.x[0] * deg));
 }

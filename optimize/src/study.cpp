@@ -323,10 +323,12 @@ Study load_study(const std::string& path) {
     nlohmann::ordered_json j;
     try {
         j = nlohmann::ordered_json::parse(in);
-    } catch (const nlohmann::json::parse_error& e) {
+    } catch (const nlohmann::json::exception& e) {
+        // parse_error (malformed) or out_of_range (a number too large for a double):
+        // "[json.exception.parse_error.101] parse error at line L, column C: ..."
         std::string what = e.what();
-        const auto at = what.find("parse error");
-        throw InputError(path + ": malformed JSON: " + (at == std::string::npos ? what : what.substr(at)));
+        const auto at = what.find("] ");
+        throw InputError(path + ": malformed JSON: " + (at == std::string::npos ? what : what.substr(at + 2)));
     }
     const auto dir = std::filesystem::path(path).parent_path();
     return parse_study(j, path, dir.empty() ? "." : dir.string());
