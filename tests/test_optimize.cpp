@@ -2,9 +2,10 @@
 // failures and exceptions, determinism across threads, warm-started continuation, and
 // clear errors for bad studies (library and the real `kite optimize`).
 //
-// The studies here use dt = 8 ms and orbit_rtol = 1e-7 to keep the suite quick: cp then
-// agrees with the default settings to about 1e-7 relative (the core's fourth-order test),
-// far below the 0.1 % these tests ask for.
+// The studies here use dt = 8 ms and orbit_rtol = 1e-7 or 1e-6 to keep the suite quick: cp
+// then agrees with the default settings (2 ms, 1e-9) to better than 1e-6 relative (the
+// core's fourth-order test), far below the 0.1 % these tests ask for; and a benchmark (scan,
+// random points) always uses the same settings as the optimisation it judges.
 #include <catch2/catch.hpp>
 
 #include "kite/optimize.hpp"
@@ -28,7 +29,7 @@ using namespace kite;
 
 namespace {
 
-const char* kFastBase = R"({"dt": 0.008, "orbit_rtol": 1e-7})";
+const char* kFastBase = R"({"dt": 0.008, "orbit_rtol": 1e-6})";
 
 opt::Study study_from(const std::string& text) { return opt::parse_study(ordered_json::parse(text), "test.json"); }
 
@@ -51,7 +52,7 @@ std::string load_study(const std::string& global = R"({"algorithm": "GN_DIRECT_L
 
 // Four variables and the tether that must never push.
 const char* kTensionStudy = R"({
-  "base": {"dt": 0.008, "orbit_rtol": 1e-7},
+  "base": {"dt": 0.008, "orbit_rtol": 1e-6},
   "variables": [
     {"name": "WLOAD", "lower": 40, "upper": 200},
     {"name": "WCTR", "lower": 50, "upper": 500},
@@ -243,7 +244,7 @@ TEST_CASE("The same study and seed give the same outcome on 1 and 2 threads") {
 }
 
 TEST_CASE("A continuation warm-starts each step from the previous optimum and writes a sweep-format grid") {
-    const opt::Study s = study_from(R"({"base": {"dt": 0.008, "orbit_rtol": 1e-7},
+    const opt::Study s = study_from(R"({"base": {"dt": 0.008, "orbit_rtol": 1e-6},
         "variables": [{"name": "WLOAD", "lower": 20, "upper": 250, "start": 80}], "objective": "cp",
         "local": {"algorithm": "LN_BOBYQA", "max_evaluations": 30, "xtol": 1e-4, "initial_step": 0.05},
         "continuation": {"parameter": "V0", "values": [5, 6, 7]}})");
