@@ -18,6 +18,20 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
 find_package(OpenMP REQUIRED)
+# NLopt. Debian installs two builds with config files of the same name: the plain C one
+# (NLopt::nlopt) and, from libnlopt-cxx-dev, the one with the C++ algorithms (GN_AGS, StoGO)
+# as libnlopt_cxx. Prefer the latter whichever config file CMake finds.
+find_package(NLopt 2.7 REQUIRED CONFIG)
+if(TARGET NLopt::nlopt_cxx)
+  set(KITE_NLOPT_TARGET NLopt::nlopt_cxx)
+else()
+  find_library(KITE_NLOPT_CXX_LIBRARY nlopt_cxx)
+  if(KITE_NLOPT_CXX_LIBRARY)
+    set(KITE_NLOPT_TARGET ${KITE_NLOPT_CXX_LIBRARY})
+  else()
+    set(KITE_NLOPT_TARGET NLopt::nlopt)
+  endif()
+endif()
 
 # Warnings for the project's own targets.
 add_library(kite_warnings INTERFACE)
@@ -29,6 +43,7 @@ target_compile_options(kite_warnings INTERFACE
 
 add_subdirectory(core)
 add_subdirectory(sweep)
+add_subdirectory(optimize)
 add_subdirectory(studies)
 
 if(KITE_BUILD_TESTS)

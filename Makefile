@@ -111,5 +111,20 @@ reproduce: build
 	$(PYTHON) studies/plot.py $(RESULTS)
 	@echo "Wrote the grids, figures and $(RESULTS)/summary.md"
 
+# The design optimisations (studies/optimize, README "Optimisation") into results/optimize/:
+# (a) the best load at the baseline, (b) load, counterweight and the angle-of-attack schedule
+# at V0 = 6 m/s with a tether that never pushes, (c) the optimal power curve, V0 = 4-10 m/s,
+# also as a result grid (JSON and CSV) for the plots. About two minutes on two cores.
+OPT_RESULTS ?= results/optimize
+.PHONY: reproduce-optimize
+reproduce: reproduce-optimize
+reproduce-optimize: build
+	@mkdir -p $(OPT_RESULTS)
+	$(KITE) optimize studies/optimize/best_load.json --output $(OPT_RESULTS)/best_load.json
+	$(KITE) optimize studies/optimize/design_v6.json --output $(OPT_RESULTS)/design_v6.json
+	$(KITE) optimize studies/optimize/power_curve.json --output $(OPT_RESULTS)/power_curve_outcome.json \
+	  --grid $(OPT_RESULTS)/power_curve.json
+	@echo "Wrote $(OPT_RESULTS)/best_load.json, design_v6.json, power_curve.json (grid), power_curve.csv, power_curve_outcome.json"
+
 clean:
 	rm -rf $(BUILD_DIR) build-asan build-fuzz

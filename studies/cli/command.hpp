@@ -30,6 +30,7 @@ struct Command {
 Command add_params(CLI::App& parent);
 Command add_simulate(CLI::App& parent);
 Command add_sweep(CLI::App& parent);
+Command add_optimize(CLI::App& parent);
 Command add_bench(CLI::App& parent);
 // Nested under `kite bench`.
 Command add_bench_sweep(CLI::App& bench);
