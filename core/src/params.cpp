@@ -67,8 +67,12 @@ constexpr std::array kRegistry{
     ParamInfo{"dt", &Params::dt, Kind::real, "s", 1e-5, 0.05, false, "solver", "RK4 time step"},
     ParamInfo{"t_discard", &Params::t_discard, Kind::real, "s", 0, 1e5, false, "solver", "paper method: initial transient discarded"},
     ParamInfo{"paper_cycles", &Params::paper_cycles, Kind::integer, "-", 1, 1e5, false, "solver", "paper method: number of whole cycles averaged"},
-    ParamInfo{"orbit_rtol", &Params::orbit_rtol, Kind::real, "-", 1e-14, 1e-2, false, "solver", "converged method: relative tolerance on the periodic orbit"},
+    ParamInfo{"orbit_rtol", &Params::orbit_rtol, Kind::real, "-", 1e-14, 1e-2, false, "solver", "converged and orbit methods: relative tolerance on the periodic orbit"},
     ParamInfo{"t_max", &Params::t_max, Kind::real, "s", 0, 1e6, true, "solver", "simulated time limit"},
+    ParamInfo{"integrator", &Params::integrator, Kind::integer, "-", 0, 2, false, "solver", "0: the method's own (rk4 for paper and converged, dopri5 for orbit); 1: rk4; 2: dopri5"},
+    ParamInfo{"ode_rtol", &Params::ode_rtol, Kind::real, "-", 1e-14, 1e-2, false, "solver", "dopri5: relative error tolerance per step"},
+    ParamInfo{"ode_atol", &Params::ode_atol, Kind::real, "-", 1e-16, 1e-2, false, "solver", "dopri5: absolute error tolerance per step (in rad, rad/s, m/s)"},
+    ParamInfo{"orbit_max_iter", &Params::orbit_max_iter, Kind::integer, "-", 1, 1000, false, "solver", "orbit method: Newton iterations before falling back to marching"},
 };
 
 std::string lower(std::string_view s) {

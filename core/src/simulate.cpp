@@ -2,22 +2,86 @@
 
 #include "kite/model.hpp"
 
+#include "integrators.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <deque>
+#include <stdexcept>
+
+#include <Eigen/Dense>
 #include <limits>
 #include <ostream>
 #include <sstream>
 
 namespace kite {
 
-std::string_view method_name(Method m) { return m == Method::paper ? "paper" : "converged"; }
+std::string_view method_name(Method m) {
+    switch (m) {
+        case Method::paper: return "paper";
+        case Method::converged: return "converged";
+        case Method::orbit: return "orbit";
+    }
+    return "unknown";
+}
 
 std::optional<Method> parse_method(std::string_view name) {
-    if (name == "paper") return Method::paper;
-    if (name == "converged") return Method::converged;
+    for (const Method m : kMethods)
+        if (method_name(m) == name) return m;
     return std::nullopt;
+}
+
+std::string method_list(std::string_view separator) {
+    std::string out;
+    for (const Method m : kMethods) out += (out.empty() ? "" : std::string(separator)) + std::string(method_name(m));
+    return out;
+}
+
+std::string_view integrator_name(IntegratorKind k) {
+    switch (k) {
+        case IntegratorKind::automatic: return "auto";
+        case IntegratorKind::rk4: return "rk4";
+        case IntegratorKind::dopri5: return "dopri5";
+    }
+    return "unknown";
+}
+
+std::optional<IntegratorKind> parse_integrator(std::string_view name) {
+    for (const auto k : {IntegratorKind::automatic, IntegratorKind::rk4, IntegratorKind::dopri5})
+        if (integrator_name(k) == name) return k;
+    return std::nullopt;
+}
+
+IntegratorKind integrator_for(const Params& p, Method method) {
+    const auto k = static_cast<IntegratorKind>(static_cast<int>(p.integrator));
+    if (k != IntegratorKind::automatic) return k;
+    return method == Method::orbit ? IntegratorKind::dopri5 : IntegratorKind::rk4;
+}
+
+bool OrbitSeed::valid() const {
+    if (!(period > 0.0) || !std::isfinite(period)) return false;
+    for (const double v : z)
+        if (!std::isfinite(v)) return false;
+    return true;
+}
+
+std::array<double, OrbitSeed::kSize> OrbitSeed::to_array() const {
+    std::array<double, kSize> a{};
+    std::copy(z.begin(), z.end(), a.begin());
+    a[kDim] = period;
+    std::copy(jacobian.begin(), jacobian.end(), a.begin() + kDim + 1);
+    return a;
+}
+
+OrbitSeed OrbitSeed::from_array(const std::array<double, kSize>& a) {
+    for (const double v : a)
+        if (!std::isfinite(v)) throw std::invalid_argument("OrbitSeed: every value must be finite");
+    OrbitSeed s;
+    std::copy(a.begin(), a.begin() + kDim, s.z.begin());
+    s.period = a[kDim];
+    std::copy(a.begin() + kDim + 1, a.end(), s.jacobian.begin());
+    return s;
 }
 
 std::string_view status_name(Status s) {
@@ -28,6 +92,7 @@ std::string_view status_name(Status s) {
         case Status::no_oscillation: return "no_oscillation";
         case Status::kite_out_of_range: return "kite_out_of_range";
         case Status::arm_out_of_range: return "arm_out_of_range";
+        case Status::unstable_orbit: return "unstable_orbit";
         case Status::non_finite: return "non_finite";
     }
     return "unknown";
@@ -63,7 +128,8 @@ const std::vector<std::string_view>& metric_names() {
         "tension_max_N",    "tension_min_N",     "arm_angle_max_deg",     "arm_angle_min_deg",
         "tether_angle_mean_deg", "lift_to_drag_max", "lift_to_drag_min", "alpha_eff_max_deg",
         "alpha_eff_min_deg", "kite_speed_max_mps", "relative_wind_max_mps", "tether_power_W",
-        "cycles",           "simulated_s",       "orbit_residual"};
+        "cycles",           "simulated_s",       "orbit_residual",        "orbit_iterations",
+        "orbit_multiplier"};
     return names;
 }
 
@@ -73,231 +139,17 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // Smallest arm swing (max - min, rad) that counts as an oscillation.
 constexpr double kMinSwing = 1e-6;
 
-// Events (DESIGN.md principle 4). Each event function is signed so that the event fires
-// when it crosses zero upward, from below zero to zero or above.
-enum EventId : int {
-    EV_ENGAGE,         // n omega rises to omegaF: gear G catches up with G2 (Eq. 1)
-    EV_DISENGAGE,      // the clutch force FC falls below zero
-    EV_FLYWHEEL_STOP,  // omegaF falls to zero: the flywheel is held, never turns backwards
-    EV_AOA_DESCENT,    // theta rises through theta_dsc while ascent is the target (time 3)
-    EV_AOA_ASCENT,     // theta falls through theta_asc while descent is the target (time 6)
-    EV_ARM_MIN,        // omega crosses zero upward: time 1, a cycle starts
-    EV_ARM_MAX,        // omega crosses zero downward: time 5
-    N_EVENTS
-};
-using EventMask = unsigned;
-constexpr EventMask bit(EventId e) { return 1u << e; }
-
-bool event_active(EventId e, const Mode& mode) {
-    switch (e) {
-        case EV_ENGAGE: return !mode.engaged;
-        case EV_DISENGAGE: return mode.engaged;
-        case EV_FLYWHEEL_STOP: return !mode.flywheel_held;
-        case EV_AOA_DESCENT: return !mode.descent_target;
-        case EV_AOA_ASCENT: return mode.descent_target;
-        default: return true;
-    }
-}
-
-double event_value(EventId e, const Model& m, const State& x, const Aux& a) {
-    switch (e) {
-        case EV_ENGAGE: return m.n * x[OM] - x[OMF];
-        case EV_DISENGAGE: return -a.FC;
-        case EV_FLYWHEEL_STOP: return -x[OMF];
-        case EV_AOA_DESCENT: return x[TH] - m.p.theta_dsc;
-        case EV_AOA_ASCENT: return m.p.theta_asc - x[TH];
-        case EV_ARM_MIN: return x[OM];
-        case EV_ARM_MAX: return -x[OM];
-        default: return 0.0;
-    }
-}
-
-// Fixed-step RK4 with located events and stop times. Between events the mode is fixed;
-// only `apply_events` changes it, at the located instant, and the step restarts there.
-class Integrator {
-public:
-    explicit Integrator(const Model& m) : m_(m) {}
-
-    Clock clock;              // simulated time
-    State x = State::Zero();
-    State f = State::Zero();  // f(t, x) in the current mode: k1 of the next step
-    Aux a{};                  // auxiliary quantities at (t, x)
-    Mode mode;
-
-    void start() {
-        const Params& p = m_.p;
-        clock = Clock{};
-        x.setZero();
-        x[TH] = p.theta0;
-        x[OM] = p.omega0;
-        x[PHI] = p.phi0;
-        x[V2A] = p.V2A0;
-        x[OMF] = p.omegaF0;
-        mode = Mode{};
-        mode.ramp_from = mode.ramp_to = p.alpha_asc;  // no shift in progress
-        mode.descent_target = false;
-        // finalize() guarantees n omega0 <= omegaF0: equal means gear G and G2 turn
-        // together, so the clutch starts engaged (the paper's start: both at rest).
-        mode.engaged = m_.n * p.omega0 >= p.omegaF0;
-        mode.flywheel_held = !mode.engaged && p.omegaF0 <= 0.0;
-        refresh();
-        if (mode.engaged && a.FC < 0.0) {  // the clutch cannot pull: it starts free
-            mode.engaged = false;
-            mode.flywheel_held = x[OMF] <= 0.0;
-            refresh();
-        }
-        if (mode.engaged && x[OMF] <= 0.0 && f[OM] < 0.0) {  // at rest and about to turn backwards
-            mode.engaged = false;
-            mode.flywheel_held = true;
-            refresh();
-        }
-    }
-
-    // One step of at most dt, shortened to the next stop time (a ramp end or `t_stop`);
-    // if an event occurs inside, the step ends exactly there. Returns the events fired.
-    EventMask step(double t_stop) {
-        double h = std::min(m_.p.dt, t_stop - t());
-        if (mode.has_shift()) {
-            // A remainder below 1e-14 s is rounding of a ramp end already reached.
-            const double to_ramp_end = m_.p.tAOA - t_ramp();
-            if (to_ramp_end > 1e-14 && to_ramp_end < h) h = to_ramp_end;
-        }
-
-        std::array<double, N_EVENTS> g0{};
-        EventMask active = 0;
-        for (int e = 0; e < N_EVENTS; ++e) {
-            const auto id = static_cast<EventId>(e);
-            if (!event_active(id, mode)) continue;
-            active |= bit(id);
-            g0[e] = event_value(id, m_, x, a);
-        }
-
-        State x1, f1;
-        rk4(h, x1);
-        Aux a1 = evaluate(m_, mode, t_ramp() + h, x1, f1);
-        const EventMask crossed = crossings(active, g0, x1, a1);
-        if (!crossed) {
-            clock.advance(h);
-            x = x1;
-            f = f1;
-            a = a1;
-            return 0;
-        }
-
-        // Locate the earliest crossing: each candidate that has still crossed by the
-        // current right end shrinks the bracket to its own root.
-        for (int e = 0; e < N_EVENTS; ++e) {
-            const auto id = static_cast<EventId>(e);
-            if (!(crossed & bit(id)) || event_value(id, m_, x1, a1) < 0.0) continue;
-            h = locate(id, g0[e], h, x1, f1, a1);
-        }
-        const EventMask fired = crossings(active, g0, x1, a1);
-        clock.advance(h);
-        x = x1;
-        apply_events(fired);
-        refresh();
-        return fired;
-    }
-
-    void refresh() { a = evaluate(m_, mode, t_ramp(), x, f); }
-    double t() const { return clock.value(); }
-    // Time since the current angle-of-attack shift started.
-    double t_ramp() const { return clock.since(mode.ramp_start); }
-
-private:
-    const Model& m_;
-
-    void rk4(double h, State& out) const {
-        const double s = t_ramp();
-        State k2, k3, k4, tmp;
-        tmp = x + (0.5 * h) * f;
-        evaluate(m_, mode, s + 0.5 * h, tmp, k2);
-        tmp = x + (0.5 * h) * k2;
-        evaluate(m_, mode, s + 0.5 * h, tmp, k3);
-        tmp = x + h * k3;
-        evaluate(m_, mode, s + h, tmp, k4);
-        out = x + (h / 6.0) * (f + 2.0 * (k2 + k3) + k4);
-    }
-
-    EventMask crossings(EventMask active, const std::array<double, N_EVENTS>& g0, const State& x1,
-                        const Aux& a1) const {
-        EventMask out = 0;
-        for (int e = 0; e < N_EVENTS; ++e) {
-            const auto id = static_cast<EventId>(e);
-            if ((active & bit(id)) && g0[e] < 0.0 && event_value(id, m_, x1, a1) >= 0.0) out |= bit(id);
-        }
-        return out;
-    }
-
-    // Illinois (modified regula falsi) on G(tau) = g(RK4 step of length tau): the event
-    // is placed on the RK4 solution itself, so locating it costs no accuracy. Returns the
-    // right end of the final bracket (where the event has crossed) and its state.
-    double locate(EventId id, double g_lo, double h_hi, State& x_hi, State& f_hi, Aux& a_hi) const {
-        // s. Event times must be exact to rounding, not just small: an error that changes
-        // from cycle to cycle is noise in the return map and keeps a tight orbit
-        // tolerance from being met (1e-13 s here already stalls orbit_rtol = 1e-13).
-        constexpr double kTimeTol = 1e-15;
-        double lo = 0.0, hi = h_hi;
-        double G_lo = g_lo, G_hi = event_value(id, m_, x_hi, a_hi);
-        int side = 0;
-        State xc, fc;
-        for (int iter = 0; iter < 200 && hi - lo > kTimeTol; ++iter) {
-            double c = hi - G_hi * (hi - lo) / (G_hi - G_lo);
-            if (!(c > lo && c < hi)) c = 0.5 * (lo + hi);
-            rk4(c, xc);
-            const Aux ac = evaluate(m_, mode, t_ramp() + c, xc, fc);
-            const double Gc = event_value(id, m_, xc, ac);
-            if (Gc >= 0.0) {
-                hi = c;
-                G_hi = Gc;
-                x_hi = xc;
-                f_hi = fc;
-                a_hi = ac;
-                if (side == +1) G_lo *= 0.5;
-                side = +1;
-            } else {
-                lo = c;
-                G_lo = Gc;
-                if (side == -1) G_hi *= 0.5;
-                side = -1;
-            }
-        }
-        return hi;
-    }
-
-    // The only place the mode changes (Table 1).
-    void apply_events(EventMask fired) {
-        const Params& p = m_.p;
-        if (fired & bit(EV_FLYWHEEL_STOP)) {
-            x[OMF] = 0.0;
-            mode.flywheel_held = true;
-            mode.engaged = false;
-        }
-        if (fired & bit(EV_DISENGAGE)) mode.engaged = false;
-        if (fired & bit(EV_ENGAGE)) {
-            mode.engaged = true;
-            mode.flywheel_held = false;
-            x[OMF] = m_.n * x[OM];  // equal to rounding at the located instant: no jump
-        }
-        if (fired & (bit(EV_AOA_DESCENT) | bit(EV_AOA_ASCENT))) {
-            const bool to_descent = (fired & bit(EV_AOA_DESCENT)) != 0;
-            mode.ramp_from = m_.alpha(mode, t_ramp());  // from the alpha in force at this instant
-            mode.ramp_to = to_descent ? p.alpha_dsc : p.alpha_asc;
-            mode.ramp_start = clock;
-            mode.descent_target = to_descent;
-        }
-    }
-};
+using namespace detail;
 
 // Extremes and trace rows of the reported cycles.
 struct Recorder {
-    const Model& m;
+    const Model* m;
     std::vector<TraceRow>* trace;
     double Ft_max = -kInf, Ft_min = kInf, th_max = -kInf, th_min = kInf;
     double ld_max = -kInf, ld_min = kInf, ae_max = -kInf, ae_min = kInf, VK_max = 0.0, VR_max = 0.0;
 
-    void sample(const Integrator& in) {
-        const Params& p = m.p;
+    void sample(const StepperBase& in) {
+        const Params& p = m->p;
         const Aux& a = in.a;
         const State& x = in.x;
         const double VK = std::hypot(a.V1, a.V2);
@@ -352,7 +204,7 @@ std::string fmt(double v, int precision = 6) {
 }
 
 // Whether the state is still inside the model's valid range.
-std::optional<Failure> check_state(const Integrator& in) {
+std::optional<Failure> check_state(const StepperBase& in) {
     const State& x = in.x;
     if (!x.allFinite() || !std::isfinite(in.a.Ft))
         return Failure{Status::non_finite, "the state became non-finite at t = " + fmt(in.t()) +
@@ -369,12 +221,13 @@ std::optional<Failure> check_state(const Integrator& in) {
 
 // Steps until the arm passes its next minimum (EV_ARM_MIN fired), recording each step if
 // `rec` is given. Returns a failure, or nullopt at the minimum.
-std::optional<Failure> to_next_minimum(Integrator& in, double t_limit, Recorder* rec) {
+template <class In>
+std::optional<Failure> to_next_minimum(In& in, double t_limit, Recorder* rec) {
     const double t_enter = in.t();
     double th_max = in.x[TH];
     for (;;) {
         if (in.t() >= t_limit)
-            return Failure{Status::not_converged, "the time limit t_max = " + fmt(t_limit) + " s was reached"};
+            return Failure{Status::not_converged, "the time limit t_max was reached"};
         if (in.t() - t_enter > kNoOscillationSeconds)
             return Failure{Status::no_oscillation, "the arm reached no new minimum within " +
                                                        fmt(kNoOscillationSeconds) + " s (t = " + fmt(in.t()) + " s)"};
@@ -461,20 +314,63 @@ double section_distance(const State& a, const State& b, double Ta, double Tb) {
     return d;
 }
 
-Result run_converged(const Model& m, Integrator& in, std::vector<TraceRow>* trace) {
+// The section coordinates of the orbit solver: theta, phi, V2A, omegaF at an arm minimum
+// (omega = 0 there by definition).
+using Vec4 = Eigen::Matrix<double, OrbitSeed::kDim, 1>;
+using Mat4 = Eigen::Matrix<double, OrbitSeed::kDim, OrbitSeed::kDim>;
+
+Vec4 section_of(const StepperBase& in) {
+    Vec4 z;
+    z << in.x[TH], in.x[PHI], in.x[V2A], in.x[OMF], in.section_ramp_elapsed(), in.section_ramp_from();
+    return z;
+}
+
+void place(StepperBase& in, const Vec4& z) { in.set_section(z[0], z[1], z[2], z[3], z[4], z[5]); }
+
+Vec4 to_vec(const std::array<double, OrbitSeed::kDim>& a) {
+    Vec4 z;
+    for (int i = 0; i < OrbitSeed::kDim; ++i) z[i] = a[static_cast<std::size_t>(i)];
+    return z;
+}
+
+OrbitSeed make_seed(const Vec4& z, double period, const Mat4* J) {
+    OrbitSeed s;
+    for (int i = 0; i < OrbitSeed::kDim; ++i) s.z[static_cast<std::size_t>(i)] = z[i];
+    s.period = period;
+    if (J)
+        for (int i = 0; i < OrbitSeed::kDim; ++i)
+            for (int j = 0; j < OrbitSeed::kDim; ++j)
+                s.jacobian[static_cast<std::size_t>(i * OrbitSeed::kDim + j)] = (*J)(i, j);
+    return s;
+}
+
+// Time already simulated before the integrator's clock last restarted, so that t_max
+// and simulated_s count the whole evaluation.
+struct Budget {
+    double spent = 0.0;
+    double total(const StepperBase& in) const { return spent + in.t(); }
+    double limit(const Params& p) const { return p.t_max - spent; }
+};
+
+// The time-marching converged method. `at_minimum`: `in` already sits at an arm minimum
+// (a warm start, or the orbit solver's fallback); otherwise the first minimum ends the
+// start-up transient's first swing.
+template <class In>
+Result run_converged(const Model& m, In& in, std::vector<TraceRow>* trace, bool at_minimum, Budget& budget,
+                     OrbitSeed* out) {
     const Params& p = m.p;
-    // The first minimum ends the start-up transient's first swing; cycles start there.
-    if (auto bad = to_next_minimum(in, p.t_max, nullptr)) return fail(*bad, in.t());
+    if (!at_minimum)
+        if (auto bad = to_next_minimum(in, budget.limit(p), nullptr)) return fail(*bad, budget.total(in));
     reset_integrals(in.x);
     State prev = in.x;
     Clock t_prev = in.clock;
     double T_prev = 0.0;
     std::deque<double> ratios;  // successive distance ratios: the return map's contraction
-    double d_prev = 0.0, residual = kInf;
+    double d_prev = 0.0, residual = kInf, multiplier = kInf;
     int n_min = 1;
     for (;;) {
-        if (auto bad = to_next_minimum(in, p.t_max, nullptr)) {
-            Result r = fail(*bad, in.t());
+        if (auto bad = to_next_minimum(in, budget.limit(p), nullptr)) {
+            Result r = fail(*bad, budget.total(in));
             if (std::isfinite(residual)) r.metrics.set("orbit_residual", residual);
             return r;
         }
@@ -485,6 +381,8 @@ Result run_converged(const Model& m, Integrator& in, std::vector<TraceRow>* trac
             if (d_prev > 0.0) {
                 ratios.push_back(d / d_prev);
                 if (ratios.size() > 4) ratios.pop_front();
+                // Above rounding noise, the ratio estimates the slowest multiplier.
+                if (d > 1e-11 && d_prev > 1e-11) multiplier = d / d_prev;
             }
             d_prev = d;
             // The error of the latest state is about d lambda/(1-lambda) for a
@@ -506,27 +404,33 @@ Result run_converged(const Model& m, Integrator& in, std::vector<TraceRow>* trac
 
     // Report the orbit's next whole cycle.
     reset_integrals(in.x);
-    Recorder rec{m, trace};
+    const Vec4 z0 = section_of(in);
+    const bool seedable = in.in_section_mode();
+    Recorder rec{&m, trace};
     rec.sample(in);
     const Clock t0 = in.clock;
-    if (auto bad = to_next_minimum(in, kInf, &rec)) return fail(*bad, in.t());
+    if (auto bad = to_next_minimum(in, kInf, &rec)) return fail(*bad, budget.total(in));
     Sums sums;
     sums.add(in.clock.since(t0), in.x);
     Result r;
     r.status = Status::converged;
-    r.metrics = cycle_metrics(m, sums, rec, in.t());
+    r.metrics = cycle_metrics(m, sums, rec, budget.total(in));
     r.metrics.set("orbit_residual", residual);
+    r.metrics.set("orbit_iterations", n_min);
+    if (std::isfinite(multiplier)) r.metrics.set("orbit_multiplier", multiplier);
+    if (out && seedable) *out = make_seed(z0, sums.T, nullptr);
     return r;
 }
 
-Result run_paper(const Model& m, Integrator& in, std::vector<TraceRow>* trace) {
+template <class In>
+Result run_paper(const Model& m, In& in, std::vector<TraceRow>* trace) {
     const Params& p = m.p;
     // Discard t_discard seconds, then start at the next arm minimum.
     do {
         if (auto bad = to_next_minimum(in, p.t_max, nullptr)) return fail(*bad, in.t());
     } while (in.t() < p.t_discard);
     reset_integrals(in.x);
-    Recorder rec{m, trace};
+    Recorder rec{&m, trace};
     rec.sample(in);
     Sums sums;
     for (int k = 0; k < static_cast<int>(p.paper_cycles); ++k) {
@@ -541,16 +445,218 @@ Result run_paper(const Model& m, Integrator& in, std::vector<TraceRow>* trace) {
     return r;
 }
 
+// One cycle of the return map P: section state z -> the section state at the next arm
+// minimum, with the cycle's period, integrals and extremes. The map always starts the
+// integrator the same way (clock at zero, the same first step), so P is a deterministic
+// function of z alone: the finite differences of the Jacobian see no noise from history.
+struct Cycle {
+    Vec4 z1 = Vec4::Zero();
+    Sums sums;
+    Recorder rec;
+};
+
+template <class In>
+std::optional<Failure> return_map(const Model& m, In& in, Budget& budget, const Vec4& z, Cycle& c) {
+    budget.spent += in.t();
+    place(in, z);
+    in.restart_at_section();
+    if (auto bad = check_state(in)) return bad;
+    c.sums = Sums{};
+    c.rec = Recorder{&m, c.rec.trace};
+    c.rec.sample(in);
+    if (auto bad = to_next_minimum(in, budget.limit(m.p), &c.rec)) return bad;
+    if (!in.in_section_mode())
+        return Failure{Status::not_converged, "the orbit reached its next arm minimum in another mode"};
+    c.z1 = section_of(in);
+    c.sums.add(in.clock.since(Clock{}), in.x);
+    return std::nullopt;
+}
+
+// Newton's method on the return map at the arm-minimum section (DESIGN.md: a Newton step
+// on the periodic orbit, Eigen for the small linear algebra). The fixed point z* = P(z*)
+// is found from G(z) = P(z) - z: the Jacobian of P comes from forward differences (or a
+// warm seed) and is then kept up to date by Broyden's rank-one updates, so each
+// iteration costs one cycle. The estimated distance of z from the orbit is the scaled
+// Newton step |(I - J)^-1 (P(z) - z)|; the cycle from z is reported once that meets
+// orbit_rtol. If Newton fails (no convergence within orbit_max_iter, or a cycle that
+// leaves the section mode), the orbit is marched to as by the converged method.
+template <class In>
+Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const OrbitSeed* warm, OrbitSeed* out) {
+    const Params& p = m.p;
+    Budget budget;
+    // Relative step of the forward differences: large against the integrator's error
+    // (ode_rtol), small against the map's curvature.
+    const double fd_step = std::clamp(std::sqrt(p.ode_rtol) * 1e-1, 1e-7, 1e-4);
+    const bool use_warm = warm && warm->valid();
+    Vec4 z;
+    Mat4 J = Mat4::Zero();
+    bool have_J = false;
+
+    // A warm start that goes wrong is retried cold, so the answer never depends on it.
+    const auto cold = [&](double spent) {
+        Result r = run_orbit(m, in, trace, nullptr, out);
+        if (auto s = r.metrics.get("simulated_s")) r.metrics.set("simulated_s", *s + spent);
+        return r;
+    };
+    const auto march = [&](int iterations, const std::string& why) {
+        Result r = run_converged(m, in, trace, true, budget, out);
+        r.metrics.set("orbit_iterations", iterations + r.metrics.get("orbit_iterations").value_or(0.0));
+        r.message = why + (r.message.empty() ? "" : "; " + r.message);
+        if (r.status == Status::converged) r.message += "; the orbit was found by marching instead";
+        return r;
+    };
+
+    if (use_warm) {
+        z = to_vec(warm->z);
+        for (int i = 0; i < OrbitSeed::kDim; ++i)
+            for (int j = 0; j < OrbitSeed::kDim; ++j)
+                J(i, j) = warm->jacobian[static_cast<std::size_t>(i * OrbitSeed::kDim + j)];
+        have_J = J.allFinite() && J.cwiseAbs().maxCoeff() > 0.0;
+    } else {
+        in.start();
+        if (auto bad = check_state(in)) return fail(*bad, 0.0);
+        if (auto bad = to_next_minimum(in, budget.limit(p), nullptr)) return fail(*bad, budget.total(in));
+        reset_integrals(in.x);
+        if (!in.in_section_mode()) return march(0, "the arm minimum is not in the solver's section mode");
+        z = section_of(in);
+    }
+
+    Vec4 scale;
+    for (int i = 0; i < OrbitSeed::kDim; ++i) scale[i] = std::max(std::abs(z[i]), 1.0);
+    const auto norm = [&](const Vec4& v) { return v.cwiseQuotient(scale).cwiseAbs().maxCoeff(); };
+
+    Cycle c{Vec4::Zero(), Sums{}, Recorder{&m, nullptr}};
+    if (auto bad = return_map(m, in, budget, z, c)) {
+        if (use_warm) return cold(budget.total(in));
+        return march(0, bad->message);
+    }
+    if (!have_J) {
+        Cycle cj{Vec4::Zero(), Sums{}, Recorder{&m, nullptr}};
+        for (int j = 0; j < OrbitSeed::kDim; ++j) {
+            // A coordinate the map returns bit for bit is pinned by the mode (a shift that
+            // is over, or one that started from a fully reached alpha_dsc): its row of J
+            // is zero, so the Newton step never moves it and its column is never used.
+            if (c.z1[j] == z[j]) continue;
+            Vec4 zj = z;
+            const double dz = fd_step * scale[j];
+            zj[j] += dz;
+            if (auto bad = return_map(m, in, budget, zj, cj)) {
+                if (use_warm) return cold(budget.total(in));
+                return march(0, "a finite-difference cycle failed: " + bad->message);
+            }
+            J.col(j) = (cj.z1 - c.z1) / dz;
+        }
+    }
+
+    const int max_iter = static_cast<int>(p.orbit_max_iter);
+    int iterations = 0;
+    double residual = kInf;
+    Vec4 r = c.z1 - z;
+    for (;;) {
+        const Vec4 step = (Mat4::Identity() - J).partialPivLu().solve(r);
+        residual = step.allFinite() ? norm(step) : kInf;
+        if (residual <= p.orbit_rtol) break;
+        if (iterations >= max_iter || !std::isfinite(residual)) {
+            if (use_warm) return cold(budget.total(in));
+            return march(iterations, "Newton's method on the return map did not converge in " +
+                                         std::to_string(iterations) + " iterations (estimated distance " +
+                                         fmt(residual) + ")");
+        }
+        ++iterations;
+        // A step that does not reduce the residual is halved (at most three times).
+        Cycle cn{Vec4::Zero(), Sums{}, Recorder{&m, nullptr}};
+        Vec4 dz = step;
+        bool ok = false;
+        for (int k = 0; k < 4; ++k) {
+            const auto bad = return_map(m, in, budget, z + dz, cn);
+            if (!bad && norm(cn.z1 - (z + dz)) < std::max(norm(r), 4.0 * p.orbit_rtol)) {
+                ok = true;
+                break;
+            }
+            if (!bad && k == 3) ok = true;  // accept the shortest step and let Broyden learn from it
+            dz *= 0.5;
+        }
+        if (!ok) {
+            if (use_warm) return cold(budget.total(in));
+            return march(iterations, "no Newton step on the return map stayed in the section mode");
+        }
+        // Good Broyden update in scaled coordinates: J_s += (dG_s - J_s dz_s) dz_s^T / |dz_s|^2.
+        const Vec4 dzs = dz.cwiseQuotient(scale);
+        const Vec4 dPs = (cn.z1 - c.z1).cwiseQuotient(scale);
+        Mat4 Js = scale.cwiseInverse().asDiagonal() * J * scale.asDiagonal();
+        Js += (dPs - Js * dzs) * dzs.transpose() / dzs.squaredNorm();
+        J = scale.asDiagonal() * Js * scale.cwiseInverse().asDiagonal();
+        z += dz;
+        c = cn;
+        r = c.z1 - z;
+    }
+
+    // Stability: the largest multiplier of the return map (its Jacobian's eigenvalues).
+    const double multiplier = Eigen::EigenSolver<Mat4>(J, false).eigenvalues().cwiseAbs().maxCoeff();
+    if (!(multiplier < 1.0)) {
+        if (use_warm) return cold(budget.total(in));
+        Result res;
+        res.status = Status::unstable_orbit;
+        res.message = "a periodic orbit exists but is unstable: the largest multiplier of its return map is " +
+                      fmt(multiplier) + " (the system does not settle on it)";
+        res.metrics.set("simulated_s", budget.total(in));
+        res.metrics.set("orbit_residual", residual);
+        res.metrics.set("orbit_iterations", iterations);
+        res.metrics.set("orbit_multiplier", multiplier);
+        return res;
+    }
+    if (trace) {  // the reported cycle again, recorded (return_map is deterministic)
+        c.rec = Recorder{&m, trace};
+        if (auto bad = return_map(m, in, budget, z, c)) return fail(*bad, budget.total(in));
+    }
+    Result res;
+    res.status = Status::converged;
+    res.metrics = cycle_metrics(m, c.sums, c.rec, budget.total(in));
+    res.metrics.set("orbit_residual", residual);
+    res.metrics.set("orbit_iterations", iterations);
+    res.metrics.set("orbit_multiplier", multiplier);
+    if (out) *out = make_seed(z, c.sums.T, &J);
+    return res;
+}
+
+template <class In>
+Result run_method(const Model& m, Method method, std::vector<TraceRow>* trace, const OrbitSeed* warm,
+                  OrbitSeed* out) {
+    In in(m);
+    if (method == Method::orbit) return run_orbit(m, in, trace, warm, out);
+    Budget budget;
+    if (method == Method::converged && warm && warm->valid()) {
+        const std::size_t trace_start = trace ? trace->size() : 0;
+        place(in, to_vec(warm->z));
+        in.restart_at_section();
+        if (!check_state(in)) {
+            Result r = run_converged(m, in, trace, true, budget, out);
+            if (r.status == Status::converged) return r;
+        }
+        if (trace) trace->resize(trace_start);
+        budget.spent += in.t();  // the seed led nowhere: start again from rest
+    }
+    in.start();
+    if (auto bad = check_state(in)) return fail(*bad, budget.total(in));
+    if (method == Method::paper) return run_paper(m, in, trace);
+    return run_converged(m, in, trace, false, budget, out);
+}
+
 }  // namespace
 
 Result simulate(const Params& p, Method method, std::vector<TraceRow>* trace) {
+    return simulate(p, method, trace, nullptr, nullptr);
+}
+
+Result simulate(const Params& p, Method method, std::vector<TraceRow>* trace, const OrbitSeed* warm,
+                OrbitSeed* out) {
     const Model m(p);
-    Integrator in(m);
-    in.start();
-    if (auto bad = check_state(in)) return fail(*bad, 0.0);
+    if (out) *out = OrbitSeed{};
     const std::size_t trace_start = trace ? trace->size() : 0;
-    Result r = method == Method::paper ? run_paper(m, in, trace) : run_converged(m, in, trace);
+    Result r = integrator_for(p, method) == IntegratorKind::dopri5 ? run_method<Dopri5>(m, method, trace, warm, out)
+                                                                   : run_method<Rk4>(m, method, trace, warm, out);
     if (trace && !is_success(r.status)) trace->resize(trace_start);
+    if (out && !is_success(r.status)) *out = OrbitSeed{};
     return r;
 }
 

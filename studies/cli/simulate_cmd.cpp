@@ -18,8 +18,9 @@ std::string statuses_and_metrics_text() {
         text += " " + std::string(status_name(static_cast<Status>(s)));
     text += " (completed: the paper method ran to its end).\nMetrics on success:";
     for (const auto name : metric_names()) text += " " + std::string(name);
-    text += "\norbit_residual comes with the converged method only. A metric that was not computed is absent;\n"
-            "a failed run reports only simulated_s (and orbit_residual when it has one).";
+    text += "\norbit_residual comes with the converged and orbit methods, orbit_iterations and orbit_multiplier\n"
+            "with the orbit method only. A metric that was not computed is absent; a failed run reports only\n"
+            "simulated_s (and the orbit_ metrics when it has them).";
     return text;
 }
 
@@ -44,7 +45,7 @@ int run_simulate(const SimulateOptions& o) {
     if (!o.sets.empty()) source += " with --set";
     finalize(p, source);
     const auto method = parse_method(o.method);
-    if (!method) throw InputError("--method " + o.method + ": unknown method; allowed: paper, converged");
+    if (!method) throw InputError("--method " + o.method + ": unknown method; allowed: " + method_list());
 
     // Open the outputs first, so an unwritable path is an input error before any work.
     std::optional<AtomicFile> output, trace_out;
@@ -94,9 +95,12 @@ Command add_simulate(CLI::App& parent) {
         ->take_all();
     sim->add_option("--method", o->method,
                     "converged (default): march until the periodic orbit agrees to orbit_rtol between arm minima, "
-                    "then report that cycle. paper: the paper's procedure, discard t_discard s, average "
-                    "paper_cycles cycles.")
-        ->type_name("paper|converged")
+                    "then report that cycle. orbit: find the periodic orbit directly by Newton's method on the "
+                    "return map at the arm minimum (adaptive Dormand-Prince 5(4) by default), marching only if "
+                    "Newton fails; much faster, and it reports the orbit's stability. paper: the paper's procedure, "
+                    "discard t_discard s, average paper_cycles cycles. The integrator parameter picks rk4 or dopri5 "
+                    "for any method.")
+        ->type_name(method_list("|"))
         ->capture_default_str();
     sim->add_option("--trace", o->trace_file,
                     "Write the time series of the reported cycles to this CSV file (Figs. 3-5); "

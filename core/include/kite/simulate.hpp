@@ -6,6 +6,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <array>
+#include <cstddef>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -17,10 +19,26 @@ namespace kite {
 enum class Method {
     paper,      // RK4 at dt, discard t_discard, average paper_cycles whole cycles (the paper's procedure)
     converged,  // RK4 at dt until the periodic orbit converges to orbit_rtol, then report its cycle
+    orbit,      // Newton's method on the return map at the arm minimum (Dormand-Prince 5(4) by default)
 };
+// Every method, in the order the help lists them.
+inline constexpr Method kMethods[] = {Method::paper, Method::converged, Method::orbit};
 std::string_view method_name(Method m);
 // nullopt for an unknown name.
 std::optional<Method> parse_method(std::string_view name);
+// "paper, converged, orbit": the allowed names, for help and error messages.
+std::string method_list(std::string_view separator = ", ");
+
+// The integrator, by the code the `integrator` parameter holds.
+enum class IntegratorKind {
+    automatic = 0,  // the method's own: rk4 for paper and converged, dopri5 for orbit
+    rk4 = 1,        // fixed-step RK4 at dt, events located on the RK4 step
+    dopri5 = 2,     // adaptive Dormand-Prince 5(4), ode_rtol/ode_atol, events located on its interpolant
+};
+std::string_view integrator_name(IntegratorKind k);
+std::optional<IntegratorKind> parse_integrator(std::string_view name);
+// The integrator `method` uses under the parameters' `integrator` setting.
+IntegratorKind integrator_for(const Params& p, Method method);
 
 enum class Status {
     converged,          // converged method: the periodic orbit met orbit_rtol
@@ -29,6 +47,7 @@ enum class Status {
     no_oscillation,     // the arm came to rest, or reached no new minimum for kNoOscillationSeconds
     kite_out_of_range,  // tether angle left (0, 180) deg: the kite reached the ground
     arm_out_of_range,   // arm angle reached +-90 deg: past vertical
+    unstable_orbit,     // orbit method: a periodic orbit exists but is unstable (a multiplier beyond 1)
     non_finite,         // the state became NaN or infinite (keep last: the help text lists up to it)
 };
 std::string_view status_name(Status s);
@@ -67,9 +86,40 @@ struct Result {
     Metrics metrics;
 };
 
+// Where a periodic orbit crosses the arm-minimum section (omega = 0, rising; clutch free,
+// ascent the target): enough to start the next evaluation of a neighbouring design near
+// its orbit (a warm start). A plain value: `to_array`/`from_array` turn it into doubles
+// for a checkpoint file.
+struct OrbitSeed {
+    static constexpr int kDim = 6;
+    // At the arm minimum: theta (rad), phi (rad), V2A (m/s), omegaF (rad/s), and the shift
+    // to alpha_asc in progress there: seconds since it started (tAOA when it is over) and
+    // the alpha it started from (rad; alpha_asc when it is over).
+    std::array<double, kDim> z{};
+    double period = 0.0;  // s; 0 marks an empty seed
+    // The return map's Jacobian at z in the units of z (row-major), or all zero when
+    // unknown. It saves the orbit method the finite differences of a cold start.
+    std::array<double, kDim * kDim> jacobian{};
+
+    static constexpr std::size_t kSize = kDim + 1 + kDim * kDim;
+    bool valid() const;
+    std::array<double, kSize> to_array() const;
+    // Throws std::invalid_argument unless every value is finite.
+    static OrbitSeed from_array(const std::array<double, kSize>& a);
+};
+
 // Runs one evaluation. `p` must have passed finalize(). If `trace` is given, the rows of
-// the reported cycles (one orbit for `converged`, paper_cycles for `paper`) are appended.
+// the reported cycles (one orbit for `converged` and `orbit`, paper_cycles for `paper`)
+// are appended.
 Result simulate(const Params& p, Method method, std::vector<TraceRow>* trace = nullptr);
+
+// The same with a warm start. `converged` and `orbit` start from `warm` (if given and
+// valid) instead of the initial state, and fall back to a cold start if the seed leads
+// nowhere; `paper` ignores it (its procedure starts at rest). On success, `out` (if
+// given) receives the orbit's seed; otherwise it is left empty. The result agrees with a
+// cold start to the orbit tolerance.
+Result simulate(const Params& p, Method method, std::vector<TraceRow>* trace, const OrbitSeed* warm,
+                OrbitSeed* out);
 
 // Writes the trace as CSV with a header naming each column and its unit (angles in deg).
 void write_trace_csv(std::ostream& out, const std::vector<TraceRow>& rows);

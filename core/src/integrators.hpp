@@ -1,0 +1,447 @@
+// The integrators: fixed-step RK4 and adaptive Dormand-Prince 5(4) with dense output,
+// both with the same located events and stop times. Private to core.
+//
+// Both share `StepperBase` (state, mode, events, the event handler) and differ only in
+// `step()`. The runners in simulate.cpp are templates over the stepper type, so the hot
+// loop has no virtual dispatch; every state is a fixed-size Eigen vector, so a step
+// allocates nothing.
+#pragma once
+
+#include "kite/model.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+namespace kite::detail {
+
+// Events (DESIGN.md principle 4). Each event function is signed so that the event fires
+// when it crosses zero upward, from below zero to zero or above.
+enum EventId : int {
+    EV_ENGAGE,         // n omega rises to omegaF: gear G catches up with G2 (Eq. 1)
+    EV_DISENGAGE,      // the clutch force FC falls below zero
+    EV_FLYWHEEL_STOP,  // omegaF falls to zero: the flywheel is held, never turns backwards
+    EV_AOA_DESCENT,    // theta rises through theta_dsc while ascent is the target (time 3)
+    EV_AOA_ASCENT,     // theta falls through theta_asc while descent is the target (time 6)
+    EV_ARM_MIN,        // omega crosses zero upward: time 1, a cycle starts
+    EV_ARM_MAX,        // omega crosses zero downward: time 5
+    N_EVENTS
+};
+using EventMask = unsigned;
+constexpr EventMask bit(EventId e) { return 1u << e; }
+
+inline bool event_active(EventId e, const Mode& mode) {
+    switch (e) {
+        case EV_ENGAGE: return !mode.engaged;
+        case EV_DISENGAGE: return mode.engaged;
+        case EV_FLYWHEEL_STOP: return !mode.flywheel_held;
+        case EV_AOA_DESCENT: return !mode.descent_target;
+        case EV_AOA_ASCENT: return mode.descent_target;
+        default: return true;
+    }
+}
+
+inline double event_value(EventId e, const Model& m, const State& x, const Aux& a) {
+    switch (e) {
+        case EV_ENGAGE: return m.n * x[OM] - x[OMF];
+        case EV_DISENGAGE: return -a.FC;
+        case EV_FLYWHEEL_STOP: return -x[OMF];
+        case EV_AOA_DESCENT: return x[TH] - m.p.theta_dsc;
+        case EV_AOA_ASCENT: return m.p.theta_asc - x[TH];
+        case EV_ARM_MIN: return x[OM];
+        case EV_ARM_MAX: return -x[OM];
+        default: return 0.0;
+    }
+}
+
+// Event times are located to this many seconds. They must be exact to rounding, not just
+// small: an error that changes from cycle to cycle is noise in the return map and keeps a
+// tight orbit tolerance from being met (1e-13 s already stalls orbit_rtol = 1e-13).
+inline constexpr double kEventTimeTol = 1e-15;
+
+// What both steppers share: the state, the mode, the event handler. Between events the
+// mode is fixed; only `apply_events` changes it, at the located instant, and the step
+// restarts there.
+class StepperBase {
+public:
+    explicit StepperBase(const Model& m) : m_(m) {}
+
+    Clock clock;              // simulated time
+    State x = State::Zero();
+    State f = State::Zero();  // f(t, x) in the current mode: k1 of the next step
+    Aux a{};                  // auxiliary quantities at (t, x)
+    Mode mode;
+
+    // The paper's initial state (MODEL.md section 5) from the parameters.
+    void start_base() {
+        const Params& p = m_.p;
+        clock = Clock{};
+        x.setZero();
+        x[TH] = p.theta0;
+        x[OM] = p.omega0;
+        x[PHI] = p.phi0;
+        x[V2A] = p.V2A0;
+        x[OMF] = p.omegaF0;
+        mode = Mode{};
+        mode.ramp_from = mode.ramp_to = p.alpha_asc;  // no shift in progress
+        mode.descent_target = false;
+        // finalize() guarantees n omega0 <= omegaF0: equal means gear G and G2 turn
+        // together, so the clutch starts engaged (the paper's start: both at rest).
+        mode.engaged = m_.n * p.omega0 >= p.omegaF0;
+        mode.flywheel_held = !mode.engaged && p.omegaF0 <= 0.0;
+        refresh();
+        if (mode.engaged && a.FC < 0.0) {  // the clutch cannot pull: it starts free
+            mode.engaged = false;
+            mode.flywheel_held = x[OMF] <= 0.0;
+            refresh();
+        }
+        if (mode.engaged && x[OMF] <= 0.0 && f[OM] < 0.0) {  // at rest and about to turn backwards
+            mode.engaged = false;
+            mode.flywheel_held = true;
+            refresh();
+        }
+    }
+
+    // Places the state at an arm minimum (omega = 0) in the section mode: clutch free,
+    // flywheel turning, ascent the target. The shift to alpha_asc started `ramp_elapsed`
+    // seconds ago from `ramp_from` (a shift that has run its course: ramp_elapsed >= tAOA).
+    // The clock restarts at zero.
+    void set_section(double theta, double phi, double v2a, double omegaF, double ramp_elapsed, double ramp_from) {
+        clock = Clock{};
+        x.setZero();
+        x[TH] = theta;
+        x[PHI] = phi;
+        x[V2A] = v2a;
+        x[OMF] = omegaF;
+        mode = Mode{};
+        mode.engaged = false;
+        mode.flywheel_held = false;
+        mode.descent_target = false;
+        mode.ramp_to = m_.p.alpha_asc;
+        const bool shifting = ramp_elapsed < m_.p.tAOA;
+        mode.ramp_from = shifting ? ramp_from : mode.ramp_to;
+        mode.ramp_start.hi = shifting ? -ramp_elapsed : 0.0;
+        refresh();
+    }
+
+    // Whether the current mode is a section mode of set_section().
+    bool in_section_mode() const {
+        return !mode.engaged && !mode.flywheel_held && !mode.descent_target && mode.ramp_to == m_.p.alpha_asc;
+    }
+    // The shift's elapsed time and starting alpha as set_section() takes them; a shift
+    // that has run its course reads (tAOA, alpha_asc), so the two are constant then.
+    double section_ramp_elapsed() const {
+        return mode.has_shift() && t_ramp() < m_.p.tAOA ? t_ramp() : m_.p.tAOA;
+    }
+    double section_ramp_from() const {
+        return mode.has_shift() && t_ramp() < m_.p.tAOA ? mode.ramp_from : m_.p.alpha_asc;
+    }
+
+    void refresh() { a = evaluate(m_, mode, t_ramp(), x, f); }
+    double t() const { return clock.value(); }
+    // Time since the current angle-of-attack shift started.
+    double t_ramp() const { return clock.since(mode.ramp_start); }
+
+protected:
+    const Model& m_;
+
+    // Longest step to the end of the current angle-of-attack shift (a kink in alpha),
+    // or `h` when there is none ahead. A remainder below 1e-14 s is rounding of a ramp
+    // end already reached.
+    double clip_to_ramp_end(double h) const {
+        if (mode.has_shift()) {
+            const double to_ramp_end = m_.p.tAOA - t_ramp();
+            if (to_ramp_end > 1e-14 && to_ramp_end < h) return to_ramp_end;
+        }
+        return h;
+    }
+
+    EventMask active_events(std::array<double, N_EVENTS>& g0) const {
+        EventMask active = 0;
+        for (int e = 0; e < N_EVENTS; ++e) {
+            const auto id = static_cast<EventId>(e);
+            if (!event_active(id, mode)) continue;
+            active |= bit(id);
+            g0[e] = event_value(id, m_, x, a);
+        }
+        return active;
+    }
+
+    EventMask crossings(EventMask active, const std::array<double, N_EVENTS>& g0, const State& x1,
+                        const Aux& a1) const {
+        EventMask out = 0;
+        for (int e = 0; e < N_EVENTS; ++e) {
+            const auto id = static_cast<EventId>(e);
+            if ((active & bit(id)) && g0[e] < 0.0 && event_value(id, m_, x1, a1) >= 0.0) out |= bit(id);
+        }
+        return out;
+    }
+
+    // Illinois (modified regula falsi) on G(tau) = g(solution at tau into the step), where
+    // `at(tau, x, f)` returns the Aux of the stepper's own solution at tau (the RK4 step
+    // of length tau, or the Dormand-Prince interpolant). Returns the right end of the
+    // final bracket (where the event has crossed) and its state.
+    template <class At>
+    double locate(EventId id, double g_lo, double h_hi, State& x_hi, State& f_hi, Aux& a_hi, At&& at) const {
+        double lo = 0.0, hi = h_hi;
+        double G_lo = g_lo, G_hi = event_value(id, m_, x_hi, a_hi);
+        int side = 0;
+        State xc, fc;
+        for (int iter = 0; iter < 200 && hi - lo > kEventTimeTol; ++iter) {
+            double c = hi - G_hi * (hi - lo) / (G_hi - G_lo);
+            if (!(c > lo && c < hi)) c = 0.5 * (lo + hi);
+            const Aux ac = at(c, xc, fc);
+            const double Gc = event_value(id, m_, xc, ac);
+            if (Gc >= 0.0) {
+                hi = c;
+                G_hi = Gc;
+                x_hi = xc;
+                f_hi = fc;
+                a_hi = ac;
+                if (side == +1) G_lo *= 0.5;
+                side = +1;
+            } else {
+                lo = c;
+                G_lo = Gc;
+                if (side == -1) G_hi *= 0.5;
+                side = -1;
+            }
+        }
+        return hi;
+    }
+
+    // Given a step of length h from (x, f) to x1 with f1, a1 at its end and the events
+    // that crossed inside it, finds the earliest crossing, moves the state there, applies
+    // the events and restarts from the event. Returns the events fired.
+    template <class At>
+    EventMask finish_with_events(EventMask active, const std::array<double, N_EVENTS>& g0, double h, State& x1,
+                                 State& f1, Aux& a1, EventMask crossed, At&& at) {
+        // Each candidate that has still crossed by the current right end shrinks the
+        // bracket to its own root.
+        for (int e = 0; e < N_EVENTS; ++e) {
+            const auto id = static_cast<EventId>(e);
+            if (!(crossed & bit(id)) || event_value(id, m_, x1, a1) < 0.0) continue;
+            h = locate(id, g0[e], h, x1, f1, a1, at);
+        }
+        const EventMask fired = crossings(active, g0, x1, a1);
+        clock.advance(h);
+        x = x1;
+        apply_events(fired);
+        refresh();
+        return fired;
+    }
+
+    // The only place the mode changes (Table 1).
+    void apply_events(EventMask fired) {
+        const Params& p = m_.p;
+        if (fired & bit(EV_FLYWHEEL_STOP)) {
+            x[OMF] = 0.0;
+            mode.flywheel_held = true;
+            mode.engaged = false;
+        }
+        if (fired & bit(EV_DISENGAGE)) mode.engaged = false;
+        if (fired & bit(EV_ENGAGE)) {
+            mode.engaged = true;
+            mode.flywheel_held = false;
+            x[OMF] = m_.n * x[OM];  // equal to rounding at the located instant: no jump
+        }
+        if (fired & (bit(EV_AOA_DESCENT) | bit(EV_AOA_ASCENT))) {
+            const bool to_descent = (fired & bit(EV_AOA_DESCENT)) != 0;
+            mode.ramp_from = m_.alpha(mode, t_ramp());  // from the alpha in force at this instant
+            mode.ramp_to = to_descent ? p.alpha_dsc : p.alpha_asc;
+            mode.ramp_start = clock;
+            mode.descent_target = to_descent;
+        }
+    }
+};
+
+// Fixed-step RK4 (the paper's integrator) with located events: the events are placed on
+// the RK4 step itself (a step of length tau from the step's start), so locating them
+// costs no accuracy.
+class Rk4 : public StepperBase {
+public:
+    explicit Rk4(const Model& m) : StepperBase(m) {}
+
+    void start() { start_base(); }
+    void restart_at_section() {}  // nothing carries over between steps
+
+    // One step of at most dt, shortened to the next stop time (a ramp end or `t_stop`);
+    // if an event occurs inside, the step ends exactly there. Returns the events fired.
+    EventMask step(double t_stop) {
+        const double h = clip_to_ramp_end(std::min(m_.p.dt, t_stop - t()));
+        std::array<double, N_EVENTS> g0{};
+        const EventMask active = active_events(g0);
+        State x1, f1;
+        rk4(h, x1);
+        Aux a1 = evaluate(m_, mode, t_ramp() + h, x1, f1);
+        const EventMask crossed = crossings(active, g0, x1, a1);
+        if (!crossed) {
+            clock.advance(h);
+            x = x1;
+            f = f1;
+            a = a1;
+            return 0;
+        }
+        const double s = t_ramp();
+        return finish_with_events(active, g0, h, x1, f1, a1, crossed, [&](double tau, State& xc, State& fc) {
+            rk4(tau, xc);
+            return evaluate(m_, mode, s + tau, xc, fc);
+        });
+    }
+
+    long steps() const { return 0; }
+
+private:
+    void rk4(double h, State& out) const {
+        const double s = t_ramp();
+        State k2, k3, k4, tmp;
+        tmp = x + (0.5 * h) * f;
+        evaluate(m_, mode, s + 0.5 * h, tmp, k2);
+        tmp = x + (0.5 * h) * k2;
+        evaluate(m_, mode, s + 0.5 * h, tmp, k3);
+        tmp = x + h * k3;
+        evaluate(m_, mode, s + h, tmp, k4);
+        out = x + (h / 6.0) * (f + 2.0 * (k2 + k3) + k4);
+    }
+};
+
+// Dormand-Prince 5(4) (Hairer, Norsett & Wanner, "Solving ODEs I", Sec. II.5 and the
+// DOPRI5 code): a fifth-order solution with a fourth-order embedded error estimate, FSAL,
+// and a continuous extension of order four over each step. Events are located on the
+// interpolant; the state at an event is the interpolant's value there. Ramp ends and
+// t_stop are stop times (the step is shortened to land on them). After every event the
+// step restarts cleanly: the mode has changed, so f is re-evaluated and the step-size
+// controller forgets its history (it keeps only the last step size as a first guess).
+//
+// Error control: max over all ten components (the quadratures included, so the cycle
+// averages are as accurate as the state) of |err_i| / (atol + rtol max(|x_i|, |x1_i|)).
+class Dopri5 : public StepperBase {
+public:
+    explicit Dopri5(const Model& m) : StepperBase(m), rtol_(m.p.ode_rtol), atol_(m.p.ode_atol) {}
+
+    // The longest step: the event functions are checked only at step ends, so a step
+    // must be short against the cycle (about 3 s) for no sign change to hide inside one.
+    static constexpr double kMaxStep = 0.05;
+
+    // The first step size tried after a start: the controller adapts it at once.
+    static constexpr double kFirstStep = 1e-3;
+
+    void start() {
+        start_base();
+        restart_at_section();
+    }
+    // The same first step whenever the state is placed afresh, so that a cycle from a
+    // given state does not depend on what was integrated before it.
+    void restart_at_section() {
+        h_ = kFirstStep;
+        restart();
+    }
+    // Forget the controller's history after a discontinuity in the state or the mode.
+    void restart() { err_old_ = 1e-4; }
+
+    EventMask step(double t_stop) {
+        std::array<double, N_EVENTS> g0{};
+        const EventMask active = active_events(g0);
+        const double s = t_ramp();
+        for (;;) {
+            const double h_stop = t_stop - t();
+            double h = clip_to_ramp_end(std::min({h_, kMaxStep, h_stop}));
+            const bool clipped = h < h_;
+            // Stages (Butcher tableau of DOPRI5; c = 0, 1/5, 3/10, 4/5, 8/9, 1, 1).
+            k_[0] = f;
+            State tmp = x + h * (a21 * k_[0]);
+            evaluate(m_, mode, s + c2 * h, tmp, k_[1]);
+            tmp = x + h * (a31 * k_[0] + a32 * k_[1]);
+            evaluate(m_, mode, s + c3 * h, tmp, k_[2]);
+            tmp = x + h * (a41 * k_[0] + a42 * k_[1] + a43 * k_[2]);
+            evaluate(m_, mode, s + c4 * h, tmp, k_[3]);
+            tmp = x + h * (a51 * k_[0] + a52 * k_[1] + a53 * k_[2] + a54 * k_[3]);
+            evaluate(m_, mode, s + c5 * h, tmp, k_[4]);
+            tmp = x + h * (a61 * k_[0] + a62 * k_[1] + a63 * k_[2] + a64 * k_[3] + a65 * k_[4]);
+            evaluate(m_, mode, s + h, tmp, k_[5]);
+            State x1 = x + h * (a71 * k_[0] + a73 * k_[2] + a74 * k_[3] + a75 * k_[4] + a76 * k_[5]);
+            Aux a1 = evaluate(m_, mode, s + h, x1, k_[6]);
+            const State err =
+                h * (e1 * k_[0] + e3 * k_[2] + e4 * k_[3] + e5 * k_[4] + e6 * k_[5] + e7 * k_[6]);
+            double en = 0.0;
+            for (int i = 0; i < N_STATE; ++i)
+                en = std::max(en, std::abs(err[i]) / (atol_ + rtol_ * std::max(std::abs(x[i]), std::abs(x1[i]))));
+            if (!(en <= 1.0)) {
+                // Rejected (or non-finite: shrink hard, and give up at a vanishing step,
+                // leaving the non-finite state for the caller's check).
+                if (!std::isfinite(en)) {
+                    if (h < 1e-12) return accept_plain(h, x1, a1);
+                    h_ = 0.1 * h;
+                } else {
+                    h_ = h * std::max(0.2, 0.9 * std::pow(en, -0.2));
+                }
+                continue;
+            }
+            ++steps_;
+            // Lund's PI controller as in DOPRI5 (beta = 0.04).
+            const double en_c = std::max(en, 1e-10);
+            const double fac = std::pow(en_c, 0.2 - 0.04 * 0.75) * std::pow(err_old_, -0.04) / 0.9;
+            const double h_new = h / std::clamp(fac, 0.1, 5.0);
+            err_old_ = std::max(en, 1e-4);
+            // A step shortened to a stop time says nothing about the step size the
+            // solution allows: keep the earlier proposal then.
+            if (!clipped) h_ = h_new;
+            else h_ = std::max(h_, h_new);
+
+            const EventMask crossed = crossings(active, g0, x1, a1);
+            if (!crossed) return accept_plain(h, x1, a1);
+
+            // Dense output coefficients (DOPRI5's contd5).
+            r_[0] = x;
+            r_[1] = x1 - x;
+            r_[2] = h * k_[0] - r_[1];
+            r_[3] = r_[1] - h * k_[6] - r_[2];
+            r_[4] = h * (d1 * k_[0] + d3 * k_[2] + d4 * k_[3] + d5 * k_[4] + d6 * k_[5] + d7 * k_[6]);
+            State f1 = k_[6];
+            const EventMask fired =
+                finish_with_events(active, g0, h, x1, f1, a1, crossed, [&](double tau, State& xc, State& fc) {
+                    const double th = tau / h, th1 = 1.0 - th;
+                    xc = r_[0] + th * (r_[1] + th1 * (r_[2] + th * (r_[3] + th1 * r_[4])));
+                    return evaluate(m_, mode, s + tau, xc, fc);
+                });
+            restart();
+            return fired;
+        }
+    }
+
+    long steps() const { return steps_; }
+
+private:
+    double rtol_, atol_;
+    double h_ = kFirstStep;  // proposal for the next step
+    double err_old_ = 1e-4;
+    long steps_ = 0;
+    std::array<State, 7> k_;
+    std::array<State, 5> r_;
+
+    EventMask accept_plain(double h, const State& x1, const Aux& a1) {
+        clock.advance(h);
+        x = x1;
+        f = k_[6];
+        a = a1;
+        return 0;
+    }
+
+    static constexpr double c2 = 1.0 / 5, c3 = 3.0 / 10, c4 = 4.0 / 5, c5 = 8.0 / 9;
+    static constexpr double a21 = 1.0 / 5;
+    static constexpr double a31 = 3.0 / 40, a32 = 9.0 / 40;
+    static constexpr double a41 = 44.0 / 45, a42 = -56.0 / 15, a43 = 32.0 / 9;
+    static constexpr double a51 = 19372.0 / 6561, a52 = -25360.0 / 2187, a53 = 64448.0 / 6561, a54 = -212.0 / 729;
+    static constexpr double a61 = 9017.0 / 3168, a62 = -355.0 / 33, a63 = 46732.0 / 5247, a64 = 49.0 / 176,
+                            a65 = -5103.0 / 18656;
+    static constexpr double a71 = 35.0 / 384, a73 = 500.0 / 1113, a74 = 125.0 / 192, a75 = -2187.0 / 6784,
+                            a76 = 11.0 / 84;
+    static constexpr double e1 = 71.0 / 57600, e3 = -71.0 / 16695, e4 = 71.0 / 1920, e5 = -17253.0 / 339200,
+                            e6 = 22.0 / 525, e7 = -1.0 / 40;
+    static constexpr double d1 = -12715105075.0 / 11282082432.0, d3 = 87487479700.0 / 32700410799.0,
+                            d4 = -10690763975.0 / 1880347072.0, d5 = 701980252875.0 / 199316789632.0,
+                            d6 = -1453857185.0 / 822651844.0, d7 = 69997945.0 / 29380423.0;
+};
+
+}  // namespace kite::detail
