@@ -2,6 +2,7 @@
 add_executable(kite
   cli/main.cpp
   cli/params_cmd.cpp
-  cli/simulate_cmd.cpp)
-target_link_libraries(kite PRIVATE kite::core CLI11::CLI11 kite::warnings)
+  cli/simulate_cmd.cpp
+  cli/bench_cmd.cpp)
+target_link_libraries(kite PRIVATE kite::core CLI11::CLI11 OpenMP::OpenMP_CXX kite::warnings)
 set_target_properties(kite PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

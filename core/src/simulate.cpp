@@ -8,6 +8,8 @@
 #include <array>
 #include <cmath>
 #include <deque>
+#include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
 
 #include <Eigen/Dense>
@@ -480,6 +482,9 @@ std::optional<Failure> return_map(const Model& m, In& in, Budget& budget, const 
 // Newton step |(I - J)^-1 (P(z) - z)|; the cycle from z is reported once that meets
 // orbit_rtol. If Newton fails (no convergence within orbit_max_iter, or a cycle that
 // leaves the section mode), the orbit is marched to as by the converged method.
+constexpr double kTrust = 1.0;
+constexpr int kRefreshes = 3;
+
 template <class In>
 Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const OrbitSeed* warm, OrbitSeed* out) {
     const Params& p = m.p;
@@ -498,11 +503,21 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         if (auto s = r.metrics.get("simulated_s")) r.metrics.set("simulated_s", *s + spent);
         return r;
     };
-    const auto march = [&](int iterations, const std::string& why) {
-        Result r = run_converged(m, in, trace, true, budget, out);
+    // The fallback: the converged method's march. `from_start` restarts it from the
+    // initial state, so that the answer is the converged method's own, whatever state
+    // Newton's iterations left behind; otherwise `in` sits at the first arm minimum of
+    // the cold start, where the converged method would be too.
+    const auto march = [&](int iterations, const std::string& why, bool from_start) {
+        if (from_start) {
+            budget.spent += in.t();
+            in.start();
+        }
+        Result r = run_converged(m, in, trace, !from_start, budget, out);
         r.metrics.set("orbit_iterations", iterations + r.metrics.get("orbit_iterations").value_or(0.0));
-        r.message = why + (r.message.empty() ? "" : "; " + r.message);
-        if (r.status == Status::converged) r.message += "; the orbit was found by marching instead";
+        if (r.status == Status::converged)
+            r.message = why + "; the orbit was found by marching instead";
+        else
+            r.message += " (marching, because " + why + ")";
         return r;
     };
 
@@ -517,7 +532,9 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         if (auto bad = check_state(in)) return fail(*bad, 0.0);
         if (auto bad = to_next_minimum(in, budget.limit(p), nullptr)) return fail(*bad, budget.total(in));
         reset_integrals(in.x);
-        if (!in.in_section_mode()) return march(0, "the arm minimum is not in the solver's section mode");
+        if (!in.in_section_mode())
+            return march(0, "the arm minimum is not in the Newton solver's section mode (clutch free, flywheel turning)",
+                         false);
         z = section_of(in);
     }
 
@@ -528,44 +545,54 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
     Cycle c{Vec4::Zero(), Sums{}, Recorder{&m, nullptr}};
     if (auto bad = return_map(m, in, budget, z, c)) {
         if (use_warm) return cold(budget.total(in));
-        return march(0, bad->message);
+        return march(0, "the first cycle failed: " + bad->message, true);
     }
-    if (!have_J) {
-        Cycle cj{Vec4::Zero(), Sums{}, Recorder{&m, nullptr}};
+    // The Jacobian of the map at z by forward differences, P(z) being c.z1. Returns the
+    // failure of a perturbed cycle, if any.
+    Cycle cj{Vec4::Zero(), Sums{}, Recorder{&m, nullptr}};
+    const auto fd_jacobian = [&](const Vec4& z0, const Cycle& c0) -> std::optional<Failure> {
+        J.setZero();
         for (int j = 0; j < OrbitSeed::kDim; ++j) {
             // A coordinate the map returns bit for bit is pinned by the mode (a shift that
             // is over, or one that started from a fully reached alpha_dsc): its row of J
             // is zero, so the Newton step never moves it and its column is never used.
-            if (c.z1[j] == z[j]) continue;
-            Vec4 zj = z;
+            if (c0.z1[j] == z0[j]) continue;
+            Vec4 zj = z0;
             const double dz = fd_step * scale[j];
             zj[j] += dz;
-            if (auto bad = return_map(m, in, budget, zj, cj)) {
-                if (use_warm) return cold(budget.total(in));
-                return march(0, "a finite-difference cycle failed: " + bad->message);
-            }
-            J.col(j) = (cj.z1 - c.z1) / dz;
+            if (auto bad = return_map(m, in, budget, zj, cj)) return bad;
+            J.col(j) = (cj.z1 - c0.z1) / dz;
         }
-    }
+        return std::nullopt;
+    };
+    if (!have_J)
+        if (auto bad = fd_jacobian(z, c)) {
+            if (use_warm) return cold(budget.total(in));
+            return march(0, "a finite-difference cycle failed: " + bad->message, true);
+        }
 
     const int max_iter = static_cast<int>(p.orbit_max_iter);
-    int iterations = 0;
+    int iterations = 0, refreshes = 0;
     double residual = kInf;
     Vec4 r = c.z1 - z;
     for (;;) {
         const Vec4 step = (Mat4::Identity() - J).partialPivLu().solve(r);
         residual = step.allFinite() ? norm(step) : kInf;
+        if (std::getenv("KITE_DEBUG")) std::fprintf(stderr, "it %d residual %.3e r %.3e T %.6f z %.6f %.6f %.6f %.6f %.6f %.6f\n", iterations, residual, norm(r), c.sums.T, z[0], z[1], z[2], z[3], z[4], z[5]);
         if (residual <= p.orbit_rtol) break;
         if (iterations >= max_iter || !std::isfinite(residual)) {
             if (use_warm) return cold(budget.total(in));
-            return march(iterations, "Newton's method on the return map did not converge in " +
-                                         std::to_string(iterations) + " iterations (estimated distance " +
-                                         fmt(residual) + ")");
+            return march(iterations,
+                         "Newton's method on the return map did not converge in " + std::to_string(iterations) +
+                             " iterations (estimated distance " + fmt(residual) + ")",
+                         true);
         }
         ++iterations;
         // A step that does not reduce the residual is halved (at most three times).
         Cycle cn{Vec4::Zero(), Sums{}, Recorder{&m, nullptr}};
-        Vec4 dz = step;
+        // Far from the orbit the map is far from linear: a step is at most kTrust in the
+        // scaled norm (a quarter of each coordinate's scale).
+        Vec4 dz = residual > kTrust ? Vec4(step * (kTrust / residual)) : step;
         bool ok = false;
         for (int k = 0; k < 4; ++k) {
             const auto bad = return_map(m, in, budget, z + dz, cn);
@@ -578,14 +605,28 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         }
         if (!ok) {
             if (use_warm) return cold(budget.total(in));
-            return march(iterations, "no Newton step on the return map stayed in the section mode");
+            return march(iterations, "no Newton step on the return map stayed in the section mode", true);
         }
+        // Progress check: a residual that fell by less than half means the Jacobian has
+        // gone stale (rank-one updates cannot follow a map that bends or kinks), so it is
+        // recomputed by finite differences at the new point, at most kRefreshes times.
+        const bool stalled = norm(cn.z1 - (z + dz)) > 0.9 * norm(r) && refreshes < kRefreshes;
         // Good Broyden update in scaled coordinates: J_s += (dG_s - J_s dz_s) dz_s^T / |dz_s|^2.
+        // A step near the integrator's error level carries no information about J, only
+        // noise, so the update is skipped then.
         const Vec4 dzs = dz.cwiseQuotient(scale);
+        if (stalled) {
+            ++refreshes;
+            if (auto bad = fd_jacobian(z + dz, cn)) {
+                if (use_warm) return cold(budget.total(in));
+                return march(iterations, "a finite-difference cycle failed: " + bad->message, true);
+            }
+        } else if (dzs.cwiseAbs().maxCoeff() > 1e2 * p.ode_rtol) {
         const Vec4 dPs = (cn.z1 - c.z1).cwiseQuotient(scale);
         Mat4 Js = scale.cwiseInverse().asDiagonal() * J * scale.asDiagonal();
         Js += (dPs - Js * dzs) * dzs.transpose() / dzs.squaredNorm();
         J = scale.asDiagonal() * Js * scale.cwiseInverse().asDiagonal();
+        }
         z += dz;
         c = cn;
         r = c.z1 - z;

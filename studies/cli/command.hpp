@@ -29,6 +29,8 @@ struct Command {
 
 Command add_params(CLI::App& parent);
 Command add_simulate(CLI::App& parent);
+// `kite bench` and its nested benchmarks (`kite bench orbit`).
+Command add_bench(CLI::App& parent);
 
 // The footer that lists the statuses and the metrics, for commands that report them.
 std::string statuses_and_metrics_text();

@@ -22,7 +22,7 @@ int run(int argc, char** argv) {
     app.footer(kExitFooter);
     app.require_subcommand(1);
 
-    const std::vector<Command> commands{add_simulate(app), add_params(app)};
+    const std::vector<Command> commands{add_simulate(app), add_params(app), add_bench(app)};
     std::string names;
     for (const auto& c : commands) names += (names.empty() ? "" : ", ") + c.app->get_name();
 

@@ -75,8 +75,8 @@ struct Params {
     double orbit_rtol = 1e-9;       // converged method: relative tolerance on the orbit
     double t_max = 2000.0;          // simulated time limit, s
     double integrator = 0;          // 0: the method's own, 1: rk4, 2: dopri5 (IntegratorKind)
-    double ode_rtol = 1e-8;         // dopri5: relative error tolerance per step
-    double ode_atol = 1e-8;         // dopri5: absolute error tolerance per step (rad, rad/s, m/s)
+    double ode_rtol = 1e-6;         // dopri5: relative error tolerance per step
+    double ode_atol = 1e-6;         // dopri5: absolute error tolerance per step (rad, rad/s, m/s)
     double orbit_max_iter = 20;     // orbit method: Newton iterations before falling back to marching
 
     // True while IAD follows Eq. 14; setting IAD through the registry clears it.

@@ -1,0 +1,297 @@
+// `kite bench`: benchmarks that print (they are not tests). `kite bench orbit` (also plain
+// `kite bench`) times the three ways to a steady state on the baseline and on design
+// points drawn from the ranges of the paper's figures, and measures each one's error in
+// Cp against a tight reference. Further benchmarks are sibling subcommands of `bench`.
+#include "command.hpp"
+
+#include "kite/params.hpp"
+#include "kite/simulate.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <iostream>
+#include <limits>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace kite::cli {
+
+namespace {
+
+struct OrbitBenchOptions {
+    int points = 20;
+    std::uint64_t seed = 2010;
+    int reps = 3;
+    double reference_dt = 1e-4;
+    double reference_rtol = 1e-12;
+    int threads = 0;  // for the reference only; 0: OpenMP's default
+    std::vector<std::string> sets;  // applied to every point (the reference keeps its own solver)
+};
+
+// A design point: a name for the table and its parameters.
+struct Point {
+    std::string name;
+    Params p;
+};
+
+// One uniform draw in [0, 1) from 53 random bits: the same on every platform, unlike
+// std::uniform_real_distribution, so a seed names the same points everywhere.
+double uniform(std::mt19937_64& gen) { return static_cast<double>(gen() >> 11) * 0x1.0p-53; }
+
+// The ranges of the paper's figures: V0 (Figs. 6, 7), WLOAD (Figs. 7, 9: W* about 0.03
+// to 0.09 at V0 = 6 m/s), AK with WK scaled in proportion (Fig. 8), WCTR (Fig. 10),
+// alpha_L0 (Fig. 11), AR (Fig. 12). Every parameter is drawn for every point.
+std::vector<Point> bench_points(int n, std::uint64_t seed, const std::vector<std::string>& sets) {
+    std::vector<Point> out;
+    Params base;
+    for (const auto& a : sets) apply_assignment(base, a);
+    finalize(base, "baseline");
+    out.push_back({"baseline", base});
+    std::mt19937_64 gen(seed);
+    for (int i = 0; i < n; ++i) {
+        Params p;
+        const auto draw = [&](const char* name, double lo, double hi) {
+            const double v = lo + (hi - lo) * uniform(gen);
+            set_user(p, name, v, "bench");
+            return v;
+        };
+        draw("V0", 5.0, 7.0);
+        draw("WLOAD", 40.0, 140.0);
+        const double AK = draw("AK", 15.0, 35.0);
+        set_user(p, "WK", 55.0 * AK / 25.0, "bench");
+        draw("WCTR", 200.0, 400.0);
+        draw("alpha_L0", -8.0, 0.0);
+        draw("AR", 3.0, 6.0);
+        for (const auto& a : sets) apply_assignment(p, a);
+        finalize(p, "bench point");
+        out.push_back({"p" + std::to_string(i + 1), p});
+    }
+    return out;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+struct Timed {
+    Result result;
+    double seconds = 0.0;  // best of the repetitions
+};
+
+// Best of `reps` runs: the machine may be shared, and the least disturbed run is the
+// closest to the method's own cost. Each run is a complete evaluation.
+template <class F>
+Timed time_best(int reps, F&& run) {
+    Timed t;
+    t.seconds = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < reps; ++k) {
+        const auto t0 = std::chrono::steady_clock::now();
+        Result r = run();
+        const double s = seconds_since(t0);
+        if (s < t.seconds) t.seconds = s;
+        t.result = std::move(r);
+    }
+    return t;
+}
+
+double median(std::vector<double> v) {
+    if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+    std::sort(v.begin(), v.end());
+    const std::size_t n = v.size();
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+std::string sci(double v, int digits = 2) {
+    if (std::isinf(v)) return "inf";
+    if (std::isnan(v)) return "-";
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.*e", digits, v);
+    return buf;
+}
+
+std::string fixed(double v, int digits) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+    return buf;
+}
+
+int run_orbit_bench(const OrbitBenchOptions& o) {
+    const std::vector<Point> points = bench_points(o.points, o.seed, o.sets);
+    const std::size_t n = points.size();
+    std::printf("kite bench orbit: the baseline and %d design points drawn with seed %llu from the ranges of the\n"
+                "paper's figures (V0 5-7 m/s, WLOAD 40-140 N, AK 15-35 m^2 with WK = 2.2 N/m^2 AK, WCTR 200-400 N,\n"
+                "alpha_L0 -8-0 deg, AR 3-6). Times are per converged evaluation on one thread, best of %d runs,\n"
+                "cold (no warm start) unless marked warm.\n\n",
+                o.points, static_cast<unsigned long long>(o.seed), o.reps);
+    std::fflush(stdout);
+
+    // The reference: fixed-step RK4 at reference_dt with located events, marched until
+    // the orbit agrees to reference_rtol. Computed in parallel (each point writes its own
+    // slot); it is not timed.
+    std::vector<Result> ref(n);
+    const auto t_ref = std::chrono::steady_clock::now();
+    if (o.threads > 0) omp_set_num_threads(o.threads);
+#pragma omp parallel for schedule(dynamic)
+    for (std::size_t i = 0; i < n; ++i) {
+        Params p = points[i].p;
+        p.integrator = static_cast<double>(IntegratorKind::rk4);
+        p.dt = o.reference_dt;
+        p.orbit_rtol = o.reference_rtol;
+        p.t_max = 1e5;
+        ref[i] = simulate(p, Method::converged);
+    }
+    std::printf("reference: rk4, dt = %g s, located events, marched until the orbit agrees to %g (%.0f s wall)\n\n",
+                o.reference_dt, o.reference_rtol, seconds_since(t_ref));
+
+    const Method methods[] = {Method::paper, Method::converged, Method::orbit};
+    constexpr int kMethods = 3;
+    std::vector<Timed> runs[kMethods];
+    for (int k = 0; k < kMethods; ++k) {
+        runs[k].resize(n);
+        for (std::size_t i = 0; i < n; ++i)
+            runs[k][i] = time_best(methods[k] == Method::converged ? std::min(o.reps, 2) : o.reps,
+                                   [&] { return simulate(points[i].p, methods[k]); });
+    }
+
+    // Per point.
+    std::printf("%-9s %-10s %11s | %-9s %9s | %-9s %9s | %-9s %9s %5s\n", "point", "ref status", "ref cp", "paper",
+                "ms", "converged", "ms", "orbit", "ms", "iter");
+    const auto err_of = [&](const Result& r, const Result& rr) {
+        if (!is_success(rr.status)) return std::numeric_limits<double>::quiet_NaN();
+        if (!is_success(r.status)) return std::numeric_limits<double>::infinity();
+        const double c = *r.metrics.get("cp"), cr = *rr.metrics.get("cp");
+        return std::abs(c - cr) / std::abs(cr);
+    };
+    std::vector<double> err[kMethods], ms[kMethods];
+    int failed[kMethods] = {0, 0, 0}, ref_ok = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        const bool ok = is_success(ref[i].status);
+        ref_ok += ok;
+        std::printf("%-9s %-10s %11s", points[i].name.c_str(), std::string(status_name(ref[i].status)).substr(0, 10).c_str(),
+                    ok ? fixed(*ref[i].metrics.get("cp"), 7).c_str() : "-");
+        for (int k = 0; k < kMethods; ++k) {
+            const Timed& t = runs[k][i];
+            const double e = err_of(t.result, ref[i]);
+            if (ok) {
+                err[k].push_back(e);
+                if (!is_success(t.result.status)) ++failed[k];
+            }
+            if (is_success(t.result.status)) ms[k].push_back(1e3 * t.seconds);
+            const std::string cell = is_success(t.result.status) ? sci(e, 1) : std::string(status_name(t.result.status));
+            std::printf(" | %-9s %9s", cell.substr(0, 9).c_str(), fixed(1e3 * t.seconds, 3).c_str());
+        }
+        const auto it = runs[2][i].result.metrics.get("orbit_iterations");
+        std::printf(" %5s\n", it ? std::to_string(static_cast<int>(*it)).c_str() : "-");
+    }
+    std::printf("(cells: relative Cp error against the reference, or the status; ms per evaluation)\n\n");
+
+    // Per method.
+    double med[kMethods], worst[kMethods];
+    std::printf("%-10s %12s %12s %14s %14s %9s\n", "method", "median ms", "evals/s", "worst |dCp|/Cp",
+                "median |dCp|/Cp", "failures");
+    for (int k = 0; k < kMethods; ++k) {
+        med[k] = median(ms[k]);
+        worst[k] = err[k].empty() ? std::numeric_limits<double>::quiet_NaN() : *std::max_element(err[k].begin(), err[k].end());
+        std::printf("%-10s %12s %12s %14s %14s %9d\n", std::string(method_name(methods[k])).c_str(), fixed(med[k], 3).c_str(),
+                    fixed(1e3 / med[k], 1).c_str(), sci(worst[k]).c_str(), sci(median(err[k])).c_str(), failed[k]);
+    }
+    std::printf("ratios of median time: paper/orbit %.1f, converged/orbit %.1f, converged/paper %.1f\n",
+                med[0] / med[2], med[1] / med[2], med[1] / med[0]);
+    std::printf("(errors over the %d of %zu points whose reference converged; a failure counts as an infinite error)\n\n",
+                ref_ok, n);
+
+    // The baseline's throughput, cold and warm. The warm start takes the seed of a
+    // neighbouring design, WLOAD 81 N instead of 80 N: one step of a load sweep.
+    const Params& base = points[0].p;
+    Params neighbour = base;
+    set_user(neighbour, "WLOAD", 81.0, "bench");
+    finalize(neighbour, "bench");
+    OrbitSeed seed;
+    (void)simulate(neighbour, Method::orbit, nullptr, nullptr, &seed);
+    const auto throughput = [&](const OrbitSeed* warm, Result& last) {
+        int count = 0;
+        const auto t0 = std::chrono::steady_clock::now();
+        double s = 0.0;
+        do {
+            last = simulate(base, Method::orbit, nullptr, warm, nullptr);
+            ++count;
+            s = seconds_since(t0);
+        } while (s < 0.5 || count < 10);
+        return count / s;
+    };
+    Result cold_r, warm_r;
+    const double cold_rate = throughput(nullptr, cold_r);
+    const double warm_rate = throughput(seed.valid() ? &seed : nullptr, warm_r);
+    const double warm_err = err_of(warm_r, ref[0]);
+    std::printf("baseline, orbit method, one thread, evaluations per second over 0.5 s:\n"
+                "  cold: %.0f evals/s (%.3f ms each)\n"
+                "  warm, seeded from the orbit of WLOAD = 81 N: %.0f evals/s (%.3f ms each), |dCp|/Cp %s, "
+                "%d Newton iterations\n\n",
+                cold_rate, 1e3 / cold_rate, warm_rate, 1e3 / warm_rate, sci(warm_err).c_str(),
+                static_cast<int>(warm_r.metrics.get("orbit_iterations").value_or(-1)));
+
+    std::printf("summary: orbit is %.1fx faster than paper (median, cold), worst relative Cp error %s over %d points "
+                "(paper %s); baseline %.0f evals/s cold, %.0f warm\n",
+                med[0] / med[2], sci(worst[2]).c_str(), ref_ok, sci(worst[0]).c_str(), cold_rate, warm_rate);
+    return kExitOk;
+}
+
+}  // namespace
+
+Command add_bench(CLI::App& parent) {
+    CLI::App* bench = parent.add_subcommand(
+        "bench", "Benchmarks that print timings and errors (not tests). Plain 'kite bench' runs 'kite bench orbit'.");
+    bench->require_subcommand(0, 1);
+
+    auto o = std::make_shared<OrbitBenchOptions>();
+    CLI::App* orbit = bench->add_subcommand(
+        "orbit",
+        "Time the paper, converged and orbit methods on the baseline and on design points drawn from the "
+        "paper's figures, with each one's Cp error against a fixed-step RK4 reference (dt = 1e-4 s, orbit "
+        "agreed to 1e-12), the ratios between methods, and the baseline's evaluations per second cold and warm.");
+    orbit->add_option("--points", o->points, "Number of drawn design points (besides the baseline).")
+        ->check(CLI::Range(0, 1000))
+        ->capture_default_str();
+    orbit->add_option("--seed", o->seed, "Seed of the design-point draw.")->capture_default_str();
+    orbit->add_option("--reps", o->reps, "Runs per method and point; the fastest counts.")
+        ->check(CLI::Range(1, 100))
+        ->capture_default_str();
+    orbit->add_option("--reference-dt", o->reference_dt, "RK4 step of the reference, s.")
+        ->check(CLI::Range(1e-6, 0.01))
+        ->capture_default_str();
+    orbit->add_option("--reference-rtol", o->reference_rtol, "Orbit tolerance of the reference.")
+        ->check(CLI::Range(1e-14, 1e-6))
+        ->capture_default_str();
+    orbit->add_option("--set", o->sets,
+                      "Set a parameter on every point, NAME=VALUE (for example a solver setting such as "
+                      "ode_rtol=1e-7); the reference keeps its own integrator, dt and orbit tolerance.")
+        ->type_name("NAME=VALUE")
+        ->allow_extra_args(false)
+        ->take_all();
+    orbit->add_option("--threads", o->threads,
+                      "Threads for the reference computation only (0: OpenMP's default); timings use one thread.")
+        ->check(CLI::Range(0, 1024))
+        ->capture_default_str();
+
+    // The nested benchmarks: the one chosen runs; none chosen runs `orbit`.
+    struct Nested {
+        CLI::App* app;
+        std::function<int()> run;
+    };
+    auto nested = std::make_shared<std::vector<Nested>>();
+    nested->push_back({orbit, [o] { return run_orbit_bench(*o); }});
+    return {bench, [nested] {
+                for (const auto& b : *nested)
+                    if (b.app->parsed()) return b.run();
+                return nested->front().run();
+            }};
+}
+
+}  // namespace kite::cli
