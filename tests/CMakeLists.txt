@@ -8,7 +8,8 @@ add_executable(kite_tests
   test_params.cpp
   test_model.cpp
   test_simulate.cpp
-  test_cli.cpp)
+  test_cli.cpp
+  test_orbit.cpp)
 target_link_libraries(kite_tests PRIVATE kite_test_main kite::core Catch2::Catch2 kite::warnings)
 target_compile_definitions(kite_tests PRIVATE
   KITE_EXE="$<TARGET_FILE:kite>"

@@ -8,8 +8,6 @@
 #include <array>
 #include <cmath>
 #include <deque>
-#include <cstdio>
-#include <cstdlib>
 #include <stdexcept>
 
 #include <Eigen/Dense>
@@ -578,7 +576,6 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
     for (;;) {
         const Vec4 step = (Mat4::Identity() - J).partialPivLu().solve(r);
         residual = step.allFinite() ? norm(step) : kInf;
-        if (std::getenv("KITE_DEBUG")) std::fprintf(stderr, "it %d residual %.3e r %.3e T %.6f z %.6f %.6f %.6f %.6f %.6f %.6f\n", iterations, residual, norm(r), c.sums.T, z[0], z[1], z[2], z[3], z[4], z[5]);
         if (residual <= p.orbit_rtol) break;
         if (iterations >= max_iter || !std::isfinite(residual)) {
             if (use_warm) return cold(budget.total(in));

@@ -1,0 +1,270 @@
+// The orbit method: Newton's method on the return map with the adaptive integrator. It
+// must agree with the time-marching converged method, warm starts must not change its
+// answer, and an orbit that does not exist is never reported as converged.
+#include "kite/simulate.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <initializer_list>
+#include <limits>
+#include <string>
+#include <vector>
+
+using kite::Method;
+using kite::OrbitSeed;
+using kite::Params;
+using kite::Result;
+using kite::Status;
+
+namespace {
+
+Params with(std::initializer_list<const char*> sets) {
+    Params p;
+    for (const char* s : sets) kite::apply_assignment(p, s);
+    kite::finalize(p);
+    return p;
+}
+
+double metric(const Result& r, const char* name) {
+    const auto v = r.metrics.get(name);
+    INFO("metric " << name);
+    REQUIRE(v.has_value());
+    return *v;
+}
+
+double rel(double a, double b) { return std::abs(a - b) / std::abs(b); }
+
+// A dozen points across the ranges of the paper's figures (Figs. 6-12), one or two
+// parameters away from the baseline each.
+const std::vector<std::vector<const char*>>& varied_points() {
+    static const std::vector<std::vector<const char*>> points{
+        {},
+        {"V0=5"},
+        {"V0=7"},
+        {"WLOAD=50"},
+        {"WLOAD=120"},
+        {"AK=15", "WK=33"},
+        {"AK=35", "WK=77"},
+        {"WCTR=200"},
+        {"WCTR=400"},
+        {"alpha_L0=-8"},
+        {"alpha_L0=0", "WLOAD=60"},
+        {"AR=6", "V0=6.5"},
+    };
+    return points;
+}
+
+Params from(const std::vector<const char*>& sets) {
+    Params p;
+    for (const char* s : sets) kite::apply_assignment(p, s);
+    kite::finalize(p);
+    return p;
+}
+
+std::string label(const std::vector<const char*>& sets) {
+    std::string s;
+    for (const char* a : sets) s += std::string(s.empty() ? "" : " ") + a;
+    return s.empty() ? "baseline" : s;
+}
+
+}  // namespace
+
+TEST_CASE("The orbit method agrees with the converged method on a dozen varied points") {
+    for (const auto& sets : varied_points()) {
+        const Params p = from(sets);
+        INFO(label(sets));
+        const Result march = kite::simulate(p, Method::converged);
+        const Result orbit = kite::simulate(p, Method::orbit);
+        REQUIRE(march.status == Status::converged);
+        REQUIRE(orbit.status == Status::converged);
+        INFO("orbit message: " << orbit.message);
+        CHECK(orbit.message.empty());  // Newton converged: no fallback to marching
+        for (const char* name : {"cp", "period_s", "flywheel_mean_radps", "power_W", "wind_mean_mps"}) {
+            INFO(name << ": orbit " << metric(orbit, name) << ", converged " << metric(march, name));
+            CHECK(rel(metric(orbit, name), metric(march, name)) <= 1e-6);
+        }
+        CHECK(metric(orbit, "orbit_residual") <= p.orbit_rtol);
+        CHECK(metric(orbit, "orbit_iterations") <= p.orbit_max_iter);
+        CHECK(metric(orbit, "cycles") == 1.0);
+        const double mu = metric(orbit, "orbit_multiplier");
+        CHECK(mu > 0.0);
+        CHECK(mu < 1.0);
+        // The energy balance holds on the orbit it found (Eqs. 24-27).
+        CHECK(rel(metric(orbit, "tether_power_W"), metric(orbit, "power_W")) <= 1e-5);
+        // Every documented metric is present on success.
+        for (const auto name : kite::metric_names()) {
+            INFO(name);
+            CHECK(orbit.metrics.get(name).has_value());
+        }
+        // Far less simulated time than marching.
+        CHECK(metric(orbit, "simulated_s") < 0.5 * metric(march, "simulated_s"));
+    }
+}
+
+TEST_CASE("The orbit method's multiplier matches the contraction seen by marching") {
+    // Marching estimates the slowest multiplier from the ratio of successive section
+    // distances; Newton's Jacobian gives it directly. About 0.87 for the baseline
+    // (MODEL.md: the flywheel's slow mode).
+    const Params p = with({});
+    const Result march = kite::simulate(p, Method::converged);
+    const Result orbit = kite::simulate(p, Method::orbit);
+    REQUIRE(march.status == Status::converged);
+    REQUIRE(orbit.status == Status::converged);
+    CHECK(metric(orbit, "orbit_multiplier") == Approx(metric(march, "orbit_multiplier")).margin(0.02));
+    CHECK(metric(orbit, "orbit_multiplier") == Approx(0.87).margin(0.03));
+}
+
+TEST_CASE("Either integrator serves either method") {
+    const Result rk4_march = kite::simulate(with({}), Method::converged);
+    const Result dp_march = kite::simulate(with({"integrator=2"}), Method::converged);
+    const Result rk4_orbit = kite::simulate(with({"integrator=1"}), Method::orbit);
+    const Result dp_orbit = kite::simulate(with({}), Method::orbit);
+    for (const Result* r : {&rk4_march, &dp_march, &rk4_orbit, &dp_orbit}) REQUIRE(r->status == Status::converged);
+    for (const char* name : {"cp", "period_s", "flywheel_mean_radps"}) {
+        INFO(name);
+        CHECK(rel(metric(dp_march, name), metric(rk4_march, name)) <= 1e-6);
+        CHECK(rel(metric(rk4_orbit, name), metric(rk4_march, name)) <= 1e-8);  // same integrator, same orbit
+        CHECK(rel(metric(dp_orbit, name), metric(rk4_march, name)) <= 1e-6);
+    }
+    CHECK(kite::integrator_for(with({}), Method::orbit) == kite::IntegratorKind::dopri5);
+    CHECK(kite::integrator_for(with({}), Method::converged) == kite::IntegratorKind::rk4);
+    CHECK(kite::integrator_for(with({"integrator=2"}), Method::paper) == kite::IntegratorKind::dopri5);
+    CHECK(kite::parse_integrator("dopri5") == kite::IntegratorKind::dopri5);
+    CHECK(!kite::parse_integrator("euler").has_value());
+}
+
+TEST_CASE("The adaptive integrator's accuracy follows its tolerance") {
+    // The converged march with dopri5 at three tolerances against fixed-step RK4 at dt =
+    // 1 ms (itself accurate to about 1e-11 in cp, test_simulate): the error shrinks with
+    // the tolerance and meets 1e-6 at the default.
+    const double ref = metric(kite::simulate(with({"dt=0.001", "orbit_rtol=1e-11"}), Method::converged), "cp");
+    double err[3];
+    const char* tols[][2] = {{"ode_rtol=1e-4", "ode_atol=1e-4"}, {"ode_rtol=1e-6", "ode_atol=1e-6"},
+                             {"ode_rtol=1e-8", "ode_atol=1e-8"}};
+    for (int i = 0; i < 3; ++i) {
+        const Result r = kite::simulate(with({tols[i][0], tols[i][1]}), Method::orbit);
+        REQUIRE(r.status == Status::converged);
+        err[i] = rel(metric(r, "cp"), ref);
+    }
+    INFO("errors " << err[0] << " " << err[1] << " " << err[2]);
+    CHECK(err[0] < 1e-4);
+    CHECK(err[1] < 1e-7);
+    CHECK(err[2] < 1e-8);
+}
+
+TEST_CASE("Warm starts do not change the answer, and runs are deterministic") {
+    const Params base = with({});
+    const Result cold = kite::simulate(base, Method::orbit);
+    REQUIRE(cold.status == Status::converged);
+
+    SECTION("seeded from a neighbouring design") {
+        OrbitSeed seed;
+        REQUIRE(kite::simulate(with({"WLOAD=84"}), Method::orbit, nullptr, nullptr, &seed).status ==
+                Status::converged);
+        REQUIRE(seed.valid());
+        OrbitSeed out1, out2;
+        const Result warm1 = kite::simulate(base, Method::orbit, nullptr, &seed, &out1);
+        const Result warm2 = kite::simulate(base, Method::orbit, nullptr, &seed, &out2);
+        REQUIRE(warm1.status == Status::converged);
+        CHECK(metric(warm1, "simulated_s") < 0.75 * metric(cold, "simulated_s"));
+        for (const char* name : {"cp", "period_s", "flywheel_mean_radps", "tension_max_N", "arm_angle_max_deg"}) {
+            INFO(name);
+            CHECK(rel(metric(warm1, name), metric(cold, name)) <= 1e-6);
+        }
+        // The same inputs give bit-identical results and seeds.
+        CHECK(warm1.metrics.items() == warm2.metrics.items());
+        CHECK(out1.to_array() == out2.to_array());
+        // A seed also starts the time-marching method, with the same answer.
+        const Result march_cold = kite::simulate(base, Method::converged);
+        const Result march_warm = kite::simulate(base, Method::converged, nullptr, &seed, nullptr);
+        REQUIRE(march_warm.status == Status::converged);
+        CHECK(rel(metric(march_warm, "cp"), metric(march_cold, "cp")) <= 1e-8);
+        CHECK(metric(march_warm, "simulated_s") < metric(march_cold, "simulated_s"));
+    }
+    SECTION("a load sweep passing each point's seed to the next") {
+        OrbitSeed seed;
+        for (const char* w : {"WLOAD=60", "WLOAD=70", "WLOAD=80", "WLOAD=90", "WLOAD=100"}) {
+            INFO(w);
+            const Params p = with({w});
+            OrbitSeed next;
+            const Result warm = kite::simulate(p, Method::orbit, nullptr, seed.valid() ? &seed : nullptr, &next);
+            const Result c = kite::simulate(p, Method::orbit);
+            REQUIRE(warm.status == Status::converged);
+            REQUIRE(c.status == Status::converged);
+            CHECK(rel(metric(warm, "cp"), metric(c, "cp")) <= 1e-6);
+            CHECK(rel(metric(warm, "period_s"), metric(c, "period_s")) <= 1e-6);
+            seed = next;
+        }
+    }
+    SECTION("a seed far from the orbit falls back to a cold start") {
+        OrbitSeed bad;
+        bad.z = {0.5, 0.3, -20.0, 500.0, 0.25, 20 * kite::deg};
+        bad.period = 1.0;
+        const Result r = kite::simulate(base, Method::orbit, nullptr, &bad, nullptr);
+        REQUIRE(r.status == Status::converged);
+        CHECK(rel(metric(r, "cp"), metric(cold, "cp")) <= 1e-6);
+    }
+    SECTION("a seed is a few doubles, round-tripped exactly") {
+        OrbitSeed seed;
+        REQUIRE(kite::simulate(base, Method::orbit, nullptr, nullptr, &seed).status == Status::converged);
+        const auto a = seed.to_array();
+        CHECK(OrbitSeed::from_array(a).to_array() == a);
+        CHECK(seed.period == Approx(metric(cold, "period_s")).epsilon(1e-9));
+        auto broken = a;
+        broken[0] = std::numeric_limits<double>::quiet_NaN();
+        CHECK_THROWS_AS(OrbitSeed::from_array(broken), std::invalid_argument);
+        CHECK(!OrbitSeed{}.valid());
+    }
+}
+
+TEST_CASE("An orbit that does not exist is reported as such, never as converged") {
+    struct Case {
+        std::vector<const char*> sets;
+        Status expected;
+    };
+    const Case cases[] = {
+        {{"WCTR=0"}, Status::no_oscillation},           // the arm comes to rest up: an equilibrium
+        {{"WLOAD=200"}, Status::no_oscillation},        // the load stalls the arm
+        {{"WK=5000"}, Status::arm_out_of_range},        // too heavy to fly
+        {{"t_max=12"}, Status::not_converged},          // not even one Newton iteration fits
+        {{"orbit_max_iter=1", "t_max=40"}, Status::not_converged},  // Newton gives up, marching runs out of time
+    };
+    for (const auto& c : cases) {
+        INFO(label(c.sets));
+        OrbitSeed out;
+        out.period = 1.0;
+        const Result r = kite::simulate(from(c.sets), Method::orbit, nullptr, nullptr, &out);
+        CHECK(r.status == c.expected);
+        CHECK(!kite::is_success(r.status));
+        CHECK(!r.message.empty());
+        CHECK(!r.metrics.get("cp").has_value());
+        CHECK(!r.metrics.get("power_W").has_value());
+        CHECK(r.metrics.get("simulated_s").has_value());
+        CHECK(!out.valid());  // no seed from a failed run
+    }
+}
+
+TEST_CASE("The orbit method's trace is one whole cycle from an arm minimum") {
+    std::vector<kite::TraceRow> trace;
+    const Result r = kite::simulate(with({}), Method::orbit, &trace);
+    REQUIRE(r.status == Status::converged);
+    REQUIRE(trace.size() > 50);
+    CHECK(trace.back().t - trace.front().t == Approx(metric(r, "period_s")).epsilon(1e-12));
+    CHECK(std::abs(trace.front().omega) < 1e-9);
+    CHECK(std::abs(trace.back().omega) < 1e-9);
+    double ploaddt = 0.0;
+    for (std::size_t i = 1; i < trace.size(); ++i)
+        ploaddt += 0.5 * (trace[i].PLOAD + trace[i - 1].PLOAD) * (trace[i].t - trace[i - 1].t);
+    // The trapezoid rule on the adaptive steps is coarse; the metric is the exact integral.
+    CHECK(ploaddt / metric(r, "period_s") == Approx(metric(r, "power_W")).epsilon(1e-3));
+}
+
+TEST_CASE("Methods and integrators are known by name") {
+    CHECK(kite::parse_method("orbit") == Method::orbit);
+    CHECK(kite::method_name(Method::orbit) == "orbit");
+    CHECK(kite::method_list() == "paper, converged, orbit");
+    CHECK(!kite::parse_method("newton").has_value());
+    CHECK(kite::status_name(Status::unstable_orbit) == "unstable_orbit");
+    CHECK(!kite::is_success(Status::unstable_orbit));
+}
