@@ -263,8 +263,10 @@ class Rk4 : public StepperBase {
 public:
     explicit Rk4(const Model& m) : StepperBase(m) {}
 
+    static constexpr bool kAdaptive = false;
     void start() { start_base(); }
     void restart_at_section() {}  // nothing carries over between steps
+    void set_tolerances(double, double) {}  // a fixed step has none
 
     // One step of at most dt, shortened to the next stop time (a ramp end or `t_stop`);
     // if an event occurs inside, the step ends exactly there. Returns the events fired.
@@ -323,6 +325,12 @@ public:
     // The longest step: the event functions are checked only at step ends, so a step
     // must be short against the cycle (about 3 s) for no sign change to hide inside one.
     static constexpr double kMaxStep = 0.05;
+
+    static constexpr bool kAdaptive = true;
+    void set_tolerances(double rtol, double atol) {
+        rtol_ = rtol;
+        atol_ = atol;
+    }
 
     // The first step size tried after a start: the controller adapts it at once.
     static constexpr double kFirstStep = 1e-3;

@@ -481,6 +481,10 @@ std::optional<Failure> return_map(const Model& m, In& in, Budget& budget, const 
 // orbit_rtol. If Newton fails (no convergence within orbit_max_iter, or a cycle that
 // leaves the section mode), the orbit is marched to as by the converged method.
 constexpr double kTrust = 1.0;
+// The orbit method's coarse phase: its integration tolerance, and the estimated distance
+// from the coarse orbit at which it hands over to ode_rtol.
+constexpr double kCoarseTol = 1e-4;
+constexpr double kCoarseSwitch = 1e-5;
 constexpr int kRefreshes = 3;
 
 template <class In>
@@ -506,6 +510,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
     // Newton's iterations left behind; otherwise `in` sits at the first arm minimum of
     // the cold start, where the converged method would be too.
     const auto march = [&](int iterations, const std::string& why, bool from_start) {
+        in.set_tolerances(p.ode_rtol, p.ode_atol);
         if (from_start) {
             budget.spent += in.t();
             in.start();
@@ -518,6 +523,13 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
             r.message += " (marching, because " + why + ")";
         return r;
     };
+
+    // A cold start far from the orbit first converges on the map integrated at a coarse
+    // tolerance (a cycle costs about 60 % as much), Jacobian included; the last few
+    // iterations then run at ode_rtol. Inexact Newton: the coarse phase only has to bring
+    // z close, so its integration error does not reach the answer.
+    bool coarse = In::kAdaptive && !use_warm && p.ode_rtol < kCoarseTol;
+    if (coarse) in.set_tolerances(kCoarseTol, std::max(p.ode_atol, kCoarseTol));
 
     if (use_warm) {
         z = to_vec(warm->z);
@@ -541,6 +553,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
     const auto norm = [&](const Vec4& v) { return v.cwiseQuotient(scale).cwiseAbs().maxCoeff(); };
 
     Cycle c{Vec4::Zero(), Sums{}, Recorder{&m, nullptr}};
+    if (coarse) in.set_tolerances(kCoarseTol, std::max(p.ode_atol, kCoarseTol));
     if (auto bad = return_map(m, in, budget, z, c)) {
         if (use_warm) return cold(budget.total(in));
         return march(0, "the first cycle failed: " + bad->message, true);
@@ -576,7 +589,16 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
     for (;;) {
         const Vec4 step = (Mat4::Identity() - J).partialPivLu().solve(r);
         residual = step.allFinite() ? norm(step) : kInf;
-        if (residual <= p.orbit_rtol) break;
+        if (coarse && (residual <= kCoarseSwitch || iterations >= max_iter / 2)) {
+            // Near the coarse orbit: from here on the map is integrated at ode_rtol, and
+            // only its residual counts for convergence.
+            coarse = false;
+            in.set_tolerances(p.ode_rtol, p.ode_atol);
+            if (auto bad = return_map(m, in, budget, z, c)) return march(iterations, bad->message, true);
+            r = c.z1 - z;
+            continue;
+        }
+        if (!coarse && residual <= p.orbit_rtol) break;
         if (iterations >= max_iter || !std::isfinite(residual)) {
             if (use_warm) return cold(budget.total(in));
             return march(iterations,
@@ -618,7 +640,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
                 if (use_warm) return cold(budget.total(in));
                 return march(iterations, "a finite-difference cycle failed: " + bad->message, true);
             }
-        } else if (dzs.cwiseAbs().maxCoeff() > 1e2 * p.ode_rtol) {
+        } else if (dzs.cwiseAbs().maxCoeff() > 10.0 * (coarse ? kCoarseTol : p.ode_rtol)) {
         const Vec4 dPs = (cn.z1 - c.z1).cwiseQuotient(scale);
         Mat4 Js = scale.cwiseInverse().asDiagonal() * J * scale.asDiagonal();
         Js += (dPs - Js * dzs) * dzs.transpose() / dzs.squaredNorm();
