@@ -4,8 +4,16 @@
 #include "kite/simulate.hpp"
 
 #include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <initializer_list>
 #include <limits>
 #include <string>
@@ -267,4 +275,59 @@ TEST_CASE("Methods and integrators are known by name") {
     CHECK(!kite::parse_method("newton").has_value());
     CHECK(kite::status_name(Status::unstable_orbit) == "unstable_orbit");
     CHECK(!kite::is_success(Status::unstable_orbit));
+}
+
+namespace {
+
+struct Run {
+    int status;
+    std::string out, err;
+};
+
+// Runs `kite ARGS` in the system's temporary directory, capturing stdout and stderr.
+Run kite_cli(const std::string& args, const std::string& tag) {
+    const std::string dir = std::filesystem::temp_directory_path().string();
+    const std::string stem = dir + "/kite_orbit_" + tag + "_" + std::to_string(::getpid());
+    const std::string cmd = "'" KITE_EXE "' " + args + " > '" + stem + ".out' 2> '" + stem + ".err'";
+    const int raw = std::system(cmd.c_str());
+    const auto slurp = [](const std::string& p) {
+        std::ifstream in(p);
+        std::stringstream s;
+        s << in.rdbuf();
+        return s.str();
+    };
+    Run r{WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(stem + ".out"), slurp(stem + ".err")};
+    std::filesystem::remove(stem + ".out");
+    std::filesystem::remove(stem + ".err");
+    return r;
+}
+
+}  // namespace
+
+TEST_CASE("kite simulate --method orbit, and the allowed methods in its messages") {
+    const Run ok = kite_cli("simulate --method orbit --set WLOAD=90", "ok");
+    REQUIRE(ok.status == 0);
+    const auto j = nlohmann::json::parse(ok.out);
+    CHECK(j["method"] == "orbit");
+    CHECK(j["status"] == "converged");
+    CHECK(j["metrics"]["orbit_multiplier"].get<double>() < 1.0);
+    CHECK(j["parameters"]["integrator"] == 0.0);
+    const Run bad = kite_cli("simulate --method newton", "bad");
+    CHECK(bad.status == 2);
+    CHECK_THAT(bad.err, Catch::Contains("paper, converged, orbit"));
+    const Run help = kite_cli("simulate --help", "help");
+    CHECK_THAT(help.out, Catch::Contains("paper|converged|orbit") && Catch::Contains("unstable_orbit"));
+}
+
+TEST_CASE("kite bench orbit prints its table and a one-line summary") {
+    const Run help = kite_cli("bench --help", "bhelp");
+    CHECK(help.status == 0);
+    CHECK_THAT(help.out, Catch::Contains("orbit"));
+    // The baseline only, with a quick reference, to keep the suite fast.
+    const Run r = kite_cli("bench orbit --points 0 --reps 1 --reference-dt 0.002 --reference-rtol 1e-10 --threads 1", "bench");
+    REQUIRE(r.status == 0);
+    CHECK_THAT(r.out, Catch::Contains("median ms") && Catch::Contains("paper/orbit"));
+    const auto last = r.out.substr(r.out.rfind("summary:"));
+    CHECK(std::count(last.begin(), last.end(), '\n') == 1);
+    CHECK_THAT(last, Catch::Contains("faster than paper") && Catch::Contains("worst relative Cp error"));
 }
