@@ -72,11 +72,13 @@ public:
     State f = State::Zero();  // f(t, x) in the current mode: k1 of the next step
     Aux a{};                  // auxiliary quantities at (t, x)
     Mode mode;
+    bool step_underflow = false;  // the adaptive step size vanished: the run cannot go on
 
     // The paper's initial state (MODEL.md section 5) from the parameters.
     void start_base() {
         const Params& p = m_.p;
         clock = Clock{};
+        step_underflow = false;
         x.setZero();
         x[TH] = p.theta0;
         x[OM] = p.omega0;
@@ -109,6 +111,7 @@ public:
     // The clock restarts at zero.
     void set_section(double theta, double phi, double v2a, double omegaF, double ramp_elapsed, double ramp_from) {
         clock = Clock{};
+        step_underflow = false;
         x.setZero();
         x[TH] = theta;
         x[PHI] = phi;
@@ -325,6 +328,8 @@ public:
     // The longest step: the event functions are checked only at step ends, so a step
     // must be short against the cycle (about 3 s) for no sign change to hide inside one.
     static constexpr double kMaxStep = 0.05;
+    // Below this step (s) the error control has failed.
+    static constexpr double kMinStep = 1e-12;
 
     static constexpr bool kAdaptive = true;
     void set_tolerances(double rtol, double atol) {
@@ -376,14 +381,14 @@ public:
             for (int i = 0; i < N_STATE; ++i)
                 en = std::max(en, std::abs(err[i]) / (atol_ + rtol_ * std::max(std::abs(x[i]), std::abs(x1[i]))));
             if (!(en <= 1.0)) {
-                // Rejected (or non-finite: shrink hard, and give up at a vanishing step,
-                // leaving the non-finite state for the caller's check).
-                if (!std::isfinite(en)) {
-                    if (h < 1e-12) return accept_plain(h, x1, a1);
-                    h_ = 0.1 * h;
-                } else {
-                    h_ = h * std::max(0.2, 0.9 * std::pow(en, -0.2));
+                // Rejected (or non-finite: shrink hard). At a vanishing step the run
+                // gives up: a non-finite state is left for the caller's check, a finite
+                // one is flagged as an underflow.
+                if (h < kMinStep) {
+                    step_underflow = std::isfinite(en);
+                    return accept_plain(h, x1, a1);
                 }
+                h_ = std::isfinite(en) ? h * std::max(0.2, 0.9 * std::pow(en, -0.2)) : 0.1 * h;
                 continue;
             }
             ++steps_;

@@ -210,6 +210,10 @@ std::optional<Failure> check_state(const StepperBase& in) {
         return Failure{Status::non_finite, "the state became non-finite at t = " + fmt(in.t()) +
                                                " s (a light kite or a large one makes the kite's equation stiff: "
                                                "a smaller dt may integrate it)"};
+    if (in.step_underflow)
+        return Failure{Status::non_finite, "the adaptive step size fell below 1e-12 s at t = " + fmt(in.t()) +
+                                               " s: the equations are too stiff for dopri5 at ode_rtol; "
+                                               "integrator=1 (RK4) with a small dt may integrate them"};
     if (x[PHI] <= 0.0 || x[PHI] >= std::numbers::pi)
         return Failure{Status::kite_out_of_range,
                        "the kite reached the ground: tether angle " + fmt(x[PHI] / deg) + " deg at t = " + fmt(in.t()) + " s"};
