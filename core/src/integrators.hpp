@@ -118,7 +118,11 @@ public:
         x[V2A] = v2a;
         x[OMF] = omegaF;
         mode = Mode{};
-        mode.engaged = false;
+        // A flywheel at rest (it stopped during the idle phase and was held) is caught by
+        // gear G at the minimum itself, where n omega = 0 = omegaF: the clutch engages
+        // there, as at the paper's start. Otherwise the clutch is free.
+        mode.engaged = omegaF <= 0.0;
+        if (mode.engaged) x[OMF] = 0.0;
         mode.flywheel_held = false;
         mode.descent_target = false;
         mode.ramp_to = m_.p.alpha_asc;
@@ -128,10 +132,15 @@ public:
         refresh();
     }
 
-    // Whether the current mode is a section mode of set_section().
+    // Whether the current mode is a section mode of set_section(): the clutch free with
+    // the flywheel turning, or just engaged on a flywheel at rest.
     bool in_section_mode() const {
-        return !mode.engaged && !mode.flywheel_held && !mode.descent_target && mode.ramp_to == m_.p.alpha_asc;
+        const bool free = !mode.engaged && !mode.flywheel_held;
+        return (free || caught_at_rest()) && !mode.descent_target && mode.ramp_to == m_.p.alpha_asc;
     }
+    // The clutch engaged at the minimum on a flywheel that was at rest (omegaF = n omega,
+    // zero to rounding); its section coordinate omegaF is then exactly 0.
+    bool caught_at_rest() const { return mode.engaged && std::abs(x[OMF]) <= 1e-9; }
     // The shift's elapsed time and starting alpha as set_section() takes them; a shift
     // that has run its course reads (tAOA, alpha_asc), so the two are constant then.
     double section_ramp_elapsed() const {

@@ -325,7 +325,8 @@ using Mat4 = Eigen::Matrix<double, OrbitSeed::kDim, OrbitSeed::kDim>;
 
 Vec4 section_of(const StepperBase& in) {
     Vec4 z;
-    z << in.x[TH], in.x[PHI], in.x[V2A], in.x[OMF], in.section_ramp_elapsed(), in.section_ramp_from();
+    z << in.x[TH], in.x[PHI], in.x[V2A], in.caught_at_rest() ? 0.0 : in.x[OMF], in.section_ramp_elapsed(),
+        in.section_ramp_from();
     return z;
 }
 
@@ -547,7 +548,9 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         if (auto bad = to_next_minimum(in, budget.limit(p), nullptr)) return fail(*bad, budget.total(in));
         reset_integrals(in.x);
         if (!in.in_section_mode())
-            return march(0, "the arm minimum is not in the Newton solver's section mode (clutch free, flywheel turning)",
+            return march(0,
+                         "the arm minimum is not in a section mode of the Newton solver (clutch free, or just "
+                         "engaged on a flywheel at rest)",
                          false);
         z = section_of(in);
     }
