@@ -59,6 +59,9 @@ const std::vector<std::vector<const char*>>& varied_points() {
         {"alpha_L0=-8"},
         {"alpha_L0=0", "WLOAD=60"},
         {"AR=6", "V0=6.5"},
+        // A heavy load in light wind: the flywheel stops in every idle phase and the
+        // clutch catches it at the arm minimum (the solver's second section mode).
+        {"V0=5.3", "WLOAD=128"},
     };
     return points;
 }
