@@ -491,6 +491,7 @@ constexpr double kTrust = 1.0;
 constexpr double kCoarseTol = 1e-4;
 constexpr double kCoarseSwitch = 1e-5;
 constexpr int kRefreshes = 3;
+constexpr int kWarmupCycles = 1;
 
 template <class In>
 Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const OrbitSeed* warm, OrbitSeed* out) {
@@ -553,6 +554,13 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
                          "engaged on a flywheel at rest)",
                          false);
         z = section_of(in);
+        // One plain cycle first lets the fast modes (multipliers about 0.1) die out, so
+        // that the Jacobian is taken where the map is closer to linear.
+        for (int k = 0; k < kWarmupCycles; ++k) {
+            Cycle cw{Vec4::Zero(), Sums{}, Recorder{&m, nullptr}};
+            if (return_map(m, in, budget, z, cw)) break;
+            z = cw.z1;
+        }
     }
 
     Vec4 scale;
@@ -617,7 +625,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         // A step that does not reduce the residual is halved (at most three times).
         Cycle cn{Vec4::Zero(), Sums{}, Recorder{&m, nullptr}};
         // Far from the orbit the map is far from linear: a step is at most kTrust in the
-        // scaled norm (a quarter of each coordinate's scale).
+        // scaled norm (each coordinate's own magnitude, or its unit).
         Vec4 dz = residual > kTrust ? Vec4(step * (kTrust / residual)) : step;
         bool ok = false;
         for (int k = 0; k < 4; ++k) {
