@@ -11,7 +11,8 @@ add_executable(kite_tests
   test_cli.cpp
   test_sweep.cpp
   test_robustness.cpp
-  test_optimize.cpp)
+  test_optimize.cpp
+  test_orbit.cpp)
 target_link_libraries(kite_tests PRIVATE kite_test_main kite::core kite::sweep kite::optimize Catch2::Catch2
   kite::warnings)
 target_compile_definitions(kite_tests PRIVATE

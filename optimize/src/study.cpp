@@ -235,7 +235,7 @@ Study parse_study(const json& j, std::string_view source, const std::string& bas
     if (j.contains("method")) {
         const std::string m = r.string(j["method"], "method", "a simulation method");
         const auto method = parse_method(m);
-        if (!method) r.fail("method", "unknown method '" + m + "'; allowed: the methods 'kite simulate --method' takes (paper, converged, ...)");
+        if (!method) r.fail("method", "unknown method '" + m + "'; allowed: " + method_list());
         s.method = *method;
     }
 

@@ -119,9 +119,6 @@ Axis parse_axis(const Json& j, const Where& w) {
     return a;
 }
 
-// The method names a study may give.
-std::string method_list() { return std::string(method_name(Method::paper)) + ", " + std::string(method_name(Method::converged)); }
-
 }  // namespace
 
 std::size_t Study::size() const {
