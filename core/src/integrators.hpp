@@ -65,7 +65,7 @@ inline constexpr double kEventTimeTol = 1e-15;
 // restarts there.
 class StepperBase {
 public:
-    explicit StepperBase(const Model& m) : m_(m) {}
+    explicit StepperBase(const Model& m) : m_(m), max_steps(static_cast<long>(m.p.max_steps)) {}
 
     Clock clock;              // simulated time
     State x = State::Zero();
@@ -73,6 +73,10 @@ public:
     Aux a{};                  // auxiliary quantities at (t, x)
     Mode mode;
     bool step_underflow = false;  // the adaptive step size vanished: the run cannot go on
+    // Steps taken in this evaluation, over every restart, against the budget max_steps:
+    // simulated time bounds a run's work only when the steps are not tiny.
+    long steps_taken = 0;
+    const long max_steps;
 
     // The paper's initial state (MODEL.md section 5) from the parameters.
     void start_base() {

@@ -75,6 +75,7 @@ constexpr std::array kRegistry{
     ParamInfo{"ode_rtol", &Params::ode_rtol, Kind::real, "-", 1e-14, 1e-2, false, "solver", "dopri5: relative error tolerance per step"},
     ParamInfo{"ode_atol", &Params::ode_atol, Kind::real, "-", 1e-16, 1e-2, false, "solver", "dopri5: absolute error tolerance per step (in rad, rad/s, m/s)"},
     ParamInfo{"orbit_max_iter", &Params::orbit_max_iter, Kind::integer, "-", 1, 1000, false, "solver", "orbit method: Newton iterations before falling back to marching"},
+    ParamInfo{"max_steps", &Params::max_steps, Kind::integer, "-", 1000, 1e9, false, "solver", "integration steps allowed per evaluation (bounds a stiff design's work); then not_converged"},
 };
 
 std::string lower(std::string_view s) {

@@ -237,6 +237,10 @@ std::optional<Failure> to_next_minimum(In& in, double t_limit, Recorder* rec) {
                                                        fmt(kNoOscillationSeconds) + " s (t = " + fmt(in.t()) + " s)"};
         const EventMask fired = in.step(t_limit);
         if (auto bad = check_state(in)) return bad;
+        if (++in.steps_taken > in.max_steps)
+            return Failure{Status::not_converged, "the step budget max_steps = " + fmt(static_cast<double>(in.max_steps)) +
+                                                      " was used up at t = " + fmt(in.t()) +
+                                                      " s (a stiff design takes very short steps)"};
         if (rec) rec->sample(in);
         th_max = std::max(th_max, in.x[TH]);
         if (fired & bit(EV_ARM_MIN)) {

@@ -2,7 +2,12 @@
 // The input bytes choose, for each physical parameter, whether it moves from its default
 // and where to (near the default, or anywhere in its range). Every evaluation must end
 // with a status: success with finite metrics, or a failure status with a message.
-// libFuzzer's -timeout flags any evaluation that runs too long.
+// libFuzzer's -timeout flags any evaluation that runs too long (make fuzz: one second).
+// The methods are the orbit method (what sweeps and optimisations use) and the paper's
+// procedure; the time-marching converged method is bounded by t_max of simulated time
+// rather than by work, so it is left to the tests. The step budget max_steps is 1e5
+// here (the default is 2e6), which bounds each evaluation's work, the orbit method's
+// fallback march included, within the one second under the fuzzer's instrumentation.
 #include "kite/params.hpp"
 #include "kite/simulate.hpp"
 
@@ -10,7 +15,10 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <string>
 
 namespace {
 
@@ -47,12 +55,17 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         if (info.kind == kite::Kind::integer) v = std::round(v);
         kite::set_user(p, info, v, "fuzz");
     }
+    p.max_steps = 1e5;
     try {
         kite::finalize(p, "fuzz");
     } catch (const kite::InputError&) {
         return 0;  // a contradictory combination is rejected at the boundary
     }
-    const kite::Method method = in.next() < 0.5 ? kite::Method::converged : kite::Method::paper;
+    const kite::Method method = in.next() < 0.75 ? kite::Method::orbit : kite::Method::paper;
+    // To triage a finding: KITE_FUZZ_PRINT=1 fuzz_simulate FILE prints the design.
+    if (std::getenv("KITE_FUZZ_PRINT"))
+        std::fprintf(stderr, "method %s, design %s\n", std::string(kite::method_name(method)).c_str(),
+                     kite::to_json(p).dump().c_str());
     const kite::Result r = kite::simulate(p, method);
     if (kite::is_success(r.status)) {
         if (!r.metrics.get("cp")) __builtin_trap();

@@ -1,0 +1,85 @@
+// Invariants over seeded random designs inside the registry's ranges.
+#include "kite/sweep.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <map>
+#include <random>
+
+namespace {
+
+// A random design: each physical parameter, with probability 0.3, is moved from its
+// default, mostly near it (x0.5 to x1.5), sometimes anywhere in its registry range.
+// The solver settings keep their defaults, so each evaluation stays bounded.
+kite::Params random_design(std::mt19937_64& rng) {
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    kite::Params p;
+    for (const auto& info : kite::registry()) {
+        if (info.group == "solver" || info.name == "Re" || info.name == "WF" || u(rng) > 0.3) continue;
+        const double d = kite::get_user(p, info);
+        double v;
+        const double r = u(rng);
+        if (r < 0.7 && d != 0.0)
+            v = d * (0.5 + u(rng));
+        else if (r < 0.91)
+            v = d + (2.0 * u(rng) - 1.0) * std::max(std::abs(d), 1.0);
+        else
+            v = info.min + u(rng) * (info.max - info.min);
+        v = std::clamp(v, info.min, info.max);
+        if (info.min_open && v <= info.min) v = info.min + 1e-3 * (info.max - info.min);
+        if (info.kind == kite::Kind::integer) v = std::round(v);
+        kite::set_user(p, info, v, "random design");
+    }
+    return p;
+}
+
+}  // namespace
+
+TEST_CASE("Invariants over 300 seeded random designs") {
+    std::mt19937_64 rng(20261213);
+    std::vector<kite::Params> designs;
+    int rejected = 0;
+    while (designs.size() < 300) {
+        kite::Params p = random_design(rng);
+        try {
+            kite::finalize(p, "random design");
+        } catch (const kite::InputError&) {
+            ++rejected;  // a contradictory combination (theta_asc >= theta_dsc, say)
+            continue;
+        }
+        designs.push_back(p);
+    }
+    std::vector<kite::BatchItem> out(designs.size());
+    kite::evaluate_all(designs, kite::Method::orbit, 0,
+                       [&](std::size_t i, const kite::BatchItem& r) { out[i] = r; });
+    std::map<std::string, int> counts;
+    for (std::size_t i = 0; i < designs.size(); ++i) {
+        const auto& r = out[i];
+        INFO("design " << i << ": " << kite::to_json(designs[i]).dump() << " -> " << r.status << " " << r.message);
+        ++counts[r.status];
+        for (const auto& [name, value] : r.metrics.items()) {
+            INFO(name);
+            CHECK(std::isfinite(value));
+        }
+        if (r.ok) {
+            CHECK(r.status == "converged");
+            const double P = *r.metrics.get("power_W"), Pt = *r.metrics.get("tether_power_W");
+            // Over one period of the orbit, the work the tether does on the arm is the
+            // work lifting the load (no losses in the model).
+            CHECK(std::abs(Pt - P) <= 1e-4 * std::max(std::abs(P), 1.0));
+            CHECK(r.metrics.get("cp").has_value());
+            CHECK(*r.metrics.get("period_s") > 0.0);
+        } else {
+            CHECK(r.status != "converged");
+            CHECK(r.status != "internal_error");
+            CHECK_FALSE(r.metrics.get("cp").has_value());
+            CHECK_FALSE(r.message.empty());
+        }
+    }
+    std::string tally;
+    for (const auto& [k, v] : counts) tally += k + " " + std::to_string(v) + ", ";
+    WARN("statuses over 300 random designs (" << rejected << " rejected as input errors): " << tally);
+    CHECK(counts["converged"] >= 50);  // the sample reaches real orbits, not only failures
+}
+
