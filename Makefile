@@ -27,6 +27,8 @@ FUZZ_PACKAGES := clang-14 libclang-rt-14-dev libomp-14-dev
 # Seconds each libFuzzer target runs in `make fuzz`.
 FUZZ_SECONDS ?= 20
 FUZZ_TARGETS := params study simulate
+# fuzz_simulate reads two bytes per parameter decision: start from full-length inputs.
+FUZZ_FLAGS_simulate := -max_len=256 -len_control=0
 
 .PHONY: all deps deps-fuzz configure build test test-asan fuzz reproduce clean
 
@@ -78,11 +80,12 @@ test-asan: deps
 # finds go to build-fuzz/corpus). -timeout=1 makes any input slower than a second a failure.
 fuzz: deps-fuzz
 	cmake --preset fuzz
-	cmake --build --preset fuzz -j $(JOBS)
+	cmake --build --preset fuzz -j $(JOBS) --target $(addprefix fuzz_,$(FUZZ_TARGETS))
 	@for t in $(FUZZ_TARGETS); do \
 	  mkdir -p build-fuzz/corpus/$$t; \
 	  echo "fuzz_$$t for $(FUZZ_SECONDS) s"; \
-	  build-fuzz/tests/fuzz/fuzz_$$t -max_total_time=$(FUZZ_SECONDS) -timeout=1 -rss_limit_mb=2048 \
+	  flags=""; [ $$t = simulate ] && flags="$(FUZZ_FLAGS_simulate)"; \
+	  build-fuzz/tests/fuzz/fuzz_$$t -max_total_time=$(FUZZ_SECONDS) -timeout=1 -rss_limit_mb=2048 $$flags \
 	    -print_final_stats=1 -artifact_prefix=build-fuzz/ build-fuzz/corpus/$$t tests/fuzz/corpus/$$t \
 	    2>build-fuzz/fuzz_$$t.log || { tail -40 build-fuzz/fuzz_$$t.log; exit 1; }; \
 	  grep -E "stat::number_of_executed_units|stat::new_units_added" build-fuzz/fuzz_$$t.log; \

@@ -65,7 +65,7 @@ inline constexpr double kEventTimeTol = 1e-15;
 // restarts there.
 class StepperBase {
 public:
-    explicit StepperBase(const Model& m) : m_(m), max_steps(static_cast<long>(m.p.max_steps)) {}
+    explicit StepperBase(const Model& m) : max_steps(static_cast<long>(m.p.max_steps)), m_(m) {}
 
     Clock clock;              // simulated time
     State x = State::Zero();
