@@ -219,20 +219,28 @@ def trace_figures(results):
 
 
 def fig06(results):
+    """Fig. 6 (Cp against V0 at the fixed load), with power beside it, and the optimal
+    power curve (the best load at each V0, studies/optimize/power_curve.json) when it
+    was run."""
     grid = load_grid(results, "fig06_cp_vs_wind")
     if grid is None:
         return
     pts = good_points(grid)
-    fig, ax = plt.subplots(figsize=(6, 4.2))
-    ax.plot([p["parameters"]["V0"] for p in pts], metric(pts, "cp"), "o-", ms=3, label="fixed load (Fig. 6)")
     opt = load_optimal_curve(results)
-    if opt:
-        ax.plot([p["parameters"]["V0"] for p in opt], metric(opt, "cp"), "s--", ms=3, label="best load at each $V_0$")
-        ax.legend(fontsize=8)
-    ax.set_xlabel(r"reference wind speed $V_0$ (m/s)")
-    ax.set_ylabel(r"power coefficient $C_p$")
-    ax.set_title(r"Power coefficient against wind speed ($W_{LOAD}$ = %g N)" % pts[0]["parameters"]["WLOAD"])
-    ax.grid(alpha=0.3)
+    load = pts[0]["parameters"]["WLOAD"]
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
+    for a, key, label in ((ax[0], "cp", r"power coefficient $C_p$"), (ax[1], "power_W", "power (W)")):
+        a.plot([p["parameters"]["V0"] for p in pts], metric(pts, key), "o-", ms=3,
+               label=r"fixed load $W_{LOAD}$ = %g N (Fig. 6)" % load)
+        if opt:
+            a.plot([p["parameters"]["V0"] for p in opt], metric(opt, key), "s--", ms=3,
+                   label="best load at each $V_0$ (kite optimize)")
+        a.set_xlabel(r"reference wind speed $V_0$ (m/s)")
+        a.set_ylabel(label)
+        a.grid(alpha=0.3)
+        a.legend(fontsize=8)
+    ax[0].set_title("(a) power coefficient against wind speed")
+    ax[1].set_title("(b) power against wind speed")
     save(fig, results, "fig06_cp_vs_wind")
 
 
