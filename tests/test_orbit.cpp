@@ -1,6 +1,8 @@
 // The orbit method: Newton's method on the return map with the adaptive integrator. It
 // must agree with the time-marching converged method, warm starts must not change its
 // answer, and an orbit that does not exist is never reported as converged.
+#include "design_support.hpp"
+
 #include "kite/simulate.hpp"
 
 #include <catch2/catch.hpp>
@@ -24,22 +26,10 @@ using kite::OrbitSeed;
 using kite::Params;
 using kite::Result;
 using kite::Status;
+using kite_test::metric;
+using kite_test::with;
 
 namespace {
-
-Params with(std::initializer_list<const char*> sets) {
-    Params p;
-    for (const char* s : sets) kite::apply_assignment(p, s);
-    kite::finalize(p);
-    return p;
-}
-
-double metric(const Result& r, const char* name) {
-    const auto v = r.metrics.get(name);
-    INFO("metric " << name);
-    REQUIRE(v.has_value());
-    return *v;
-}
 
 double rel(double a, double b) { return std::abs(a - b) / std::abs(b); }
 

@@ -1,4 +1,6 @@
 // Whole evaluations: the paper's baseline, accuracy, energy, statuses and traces.
+#include "design_support.hpp"
+
 #include "kite/simulate.hpp"
 
 #include <catch2/catch.hpp>
@@ -11,22 +13,10 @@ using kite::Method;
 using kite::Params;
 using kite::Result;
 using kite::Status;
+using kite_test::metric;
+using kite_test::with;
 
 namespace {
-
-Params with(std::initializer_list<const char*> sets) {
-    Params p;
-    for (const char* s : sets) kite::apply_assignment(p, s);
-    kite::finalize(p);
-    return p;
-}
-
-double metric(const Result& r, const char* name) {
-    const auto v = r.metrics.get(name);
-    INFO("metric " << name);
-    REQUIRE(v.has_value());
-    return *v;
-}
 
 const Result& baseline() {
     static const Result r = kite::simulate(with({}), Method::converged);
