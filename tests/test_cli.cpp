@@ -129,7 +129,7 @@ TEST_CASE("The README documents every parameter, metric and status") {
     }
     const std::string help = run_kite("simulate --help", scratch("readme_help")).out;
     for (const char* s : {"converged", "completed", "not_converged", "no_oscillation", "kite_out_of_range",
-                          "arm_out_of_range", "non_finite"}) {
+                          "arm_out_of_range", "unstable_orbit", "solver_failed", "non_finite"}) {
         INFO(s);
         CHECK(readme.find("| `" + std::string(s) + "` |") != std::string::npos);
         CHECK(help.find(s) != std::string::npos);

@@ -93,6 +93,7 @@ std::string_view status_name(Status s) {
         case Status::kite_out_of_range: return "kite_out_of_range";
         case Status::arm_out_of_range: return "arm_out_of_range";
         case Status::unstable_orbit: return "unstable_orbit";
+        case Status::solver_failed: return "solver_failed";
         case Status::non_finite: return "non_finite";
     }
     return "unknown";
@@ -211,7 +212,7 @@ std::optional<Failure> check_state(const StepperBase& in) {
                                                " s (a light kite or a large one makes the kite's equation stiff: "
                                                "a smaller dt may integrate it)"};
     if (in.step_underflow)
-        return Failure{Status::non_finite, "the adaptive step size fell below 1e-12 s at t = " + fmt(in.t()) +
+        return Failure{Status::solver_failed, "the adaptive step size fell below 1e-12 s at t = " + fmt(in.t()) +
                                                " s: the equations are too stiff for dopri5 at ode_rtol; "
                                                "integrator=1 (RK4) with a small dt may integrate them"};
     if (x[PHI] <= 0.0 || x[PHI] >= std::numbers::pi)
