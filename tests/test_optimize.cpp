@@ -2,10 +2,12 @@
 // failures and exceptions, determinism across threads, warm-started continuation, and
 // clear errors for bad studies (library and the real `kite optimize`).
 //
-// The studies here use dt = 8 ms and orbit_rtol = 1e-7 or 1e-6 to keep the suite quick: cp
-// then agrees with the default settings (2 ms, 1e-9) to better than 1e-6 relative (the
-// core's fourth-order test), far below the 0.1 % these tests ask for; and a benchmark (scan,
-// random points) always uses the same settings as the optimisation it judges.
+// The scan and random-sampling benchmarks use the orbit method, the one meant for design
+// studies (Newton on the periodic orbit, about 2 ms an evaluation). The other studies use
+// the converged method at dt = 8 ms and orbit_rtol = 1e-7 or 1e-6 to keep the suite quick:
+// cp then agrees with the default settings (2 ms, 1e-9) to better than 1e-6 relative (the
+// core's fourth-order test), far below the 0.1 % these tests ask for. A benchmark always
+// uses the same settings as the optimisation it judges.
 #include <catch2/catch.hpp>
 
 #include "kite/optimize.hpp"
@@ -45,13 +47,14 @@ std::string error_of(const std::string& text) {
 // A well-formed study over WLOAD alone, to be modified by the bad-study cases.
 std::string load_study(const std::string& global = R"({"algorithm": "GN_DIRECT_L", "max_evaluations": 25})",
                        const std::string& local = R"({"algorithm": "LN_BOBYQA", "max_evaluations": 30, "xtol": 1e-5, "ftol_rel": 1e-9, "initial_step": 0.05})") {
-    return std::string(R"({"base": )") + kFastBase +
+    return std::string(R"({"method": "orbit", "base": )") + kFastBase +
            R"(, "variables": [{"name": "WLOAD", "lower": 20, "upper": 180}], "objective": "cp", "global": )" + global +
            R"(, "local": )" + local + "}";
 }
 
 // Four variables and the tether that must never push.
 const char* kTensionStudy = R"({
+  "method": "orbit",
   "base": {"dt": 0.008, "orbit_rtol": 1e-6},
   "variables": [
     {"name": "WLOAD", "lower": 40, "upper": 200},
@@ -231,7 +234,7 @@ TEST_CASE("An exception inside NLopt's callback stops the run and is rethrown wi
 }
 
 TEST_CASE("The same study and seed give the same outcome on 1 and 2 threads") {
-    const opt::Study s = study_from(R"({"base": {"dt": 0.008, "orbit_rtol": 1e-7},
+    const opt::Study s = study_from(R"({"method": "orbit", "base": {"orbit_rtol": 1e-7},
         "variables": [{"name": "WLOAD", "lower": 40, "upper": 160}, {"name": "WCTR", "lower": 100, "upper": 500}],
         "objective": "power_W", "constraints": ["arm_angle_max_deg <= 40"],
         "local": {"algorithm": "LN_SBPLX", "max_evaluations": 25}, "starts": 4, "seed": 42})");

@@ -272,7 +272,8 @@ TEST_CASE("kite sweep writes the grid and CSV, resumes, and rejects bad study fi
 }
 
 TEST_CASE("The paper's trends hold over a small grid") {
-    const auto s = study(R"({"name": "t", "axes": [{"parameter": "V0", "values": [6, 7]},
+    // The orbit method, as the paper studies use.
+    const auto s = study(R"({"name": "t", "method": "orbit", "axes": [{"parameter": "V0", "values": [6, 7]},
                               {"parameter": "WLOAD", "range": {"from": 60, "to": 190, "count": 14}}]})");
     const auto pts = kite::expand(s);
     const Json g = kite::grid_json(s, pts, kite::run_sweep(s, pts, {}));
@@ -297,9 +298,9 @@ TEST_CASE("The paper's trends hold over a small grid") {
     }
     // One design parameter at a time at the baseline: power must rise along each list.
     const char* trends[] = {
-        R"({"name": "ctr", "axes": [{"parameter": "WCTR", "values": [400, 300, 200]}]})",      // less counterweight
-        R"({"name": "cam", "axes": [{"parameter": "alpha_L0", "values": [-2, -4, -6]}]})",  // more camber
-        R"({"name": "ar", "axes": [{"parameter": "AR", "values": [3, 4, 6]}]})",            // higher aspect ratio
+        R"({"name": "ctr", "method": "orbit", "axes": [{"parameter": "WCTR", "values": [400, 300, 200]}]})",      // less counterweight
+        R"({"name": "cam", "method": "orbit", "axes": [{"parameter": "alpha_L0", "values": [-2, -4, -6]}]})",  // more camber
+        R"({"name": "ar", "method": "orbit", "axes": [{"parameter": "AR", "values": [3, 4, 6]}]})",            // higher aspect ratio
     };
     for (const char* t : trends) {
         const auto ts = study(t);

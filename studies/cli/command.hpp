@@ -17,7 +17,8 @@ inline constexpr int kExitBadInput = 2;   // the input must be corrected; nothin
 inline constexpr int kExitFailedRun = 3;  // the work ran, but a result is not valid (see its status)
 
 inline const char* kExitFooter = R"(Exit status: 0 success; 2 bad input (nothing is written); 3 the model
-left its valid range or did not converge (the result's "status" says which); 1 internal error.
+left its valid range or did not converge (the result's "status" says which); 1 internal error;
+130 or 143 a sweep stopped by SIGINT or SIGTERM (finish it with --resume).
 See README.md for the file formats and the statuses.)";
 
 // A registered command: its subcommand and what runs when it was chosen. `run` may throw
