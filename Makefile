@@ -30,7 +30,7 @@ FUZZ_TARGETS := params study simulate
 # fuzz_simulate reads two bytes per parameter decision: start from full-length inputs.
 FUZZ_FLAGS_simulate := -max_len=256 -len_control=0
 
-.PHONY: all deps deps-fuzz configure build test test-asan fuzz reproduce clean
+.PHONY: all deps deps-fuzz configure build test test-asan fuzz check-python reproduce clean
 
 all: build
 
@@ -91,17 +91,21 @@ fuzz: deps-fuzz
 	  grep -E "stat::number_of_executed_units|stat::new_units_added" build-fuzz/fuzz_$$t.log; \
 	done
 
+# The figures need a Python 3 with matplotlib; say so before any work if there is none.
+# PYTHON is expanded here, after deps has installed python3-matplotlib.
+check-python: deps
+	@if [ -z "$(PYTHON)" ] || ! "$(PYTHON)" -c 'import matplotlib' >/dev/null 2>&1; then \
+	  echo "No Python 3 with matplotlib found (tried $(or $(PYTHON),/usr/bin/python3 and python3 on PATH))."; \
+	  echo "Install Debian's python3-matplotlib (make deps does), or pass PYTHON=/path/to/python3."; \
+	  exit 1; \
+	fi
+
 # The main job: the paper's baseline design by the converged method (the answer) and by
 # the paper's own procedure (for comparison), with the time trace of Figs. 3-5; every
 # paper study as a result grid (JSON and CSV); the figures and summary.md from those
 # files. Sweeps run with --resume, so an interrupted `make reproduce` continues where it
 # stopped.
-reproduce: build
-	@if [ -z "$(PYTHON)" ]; then \
-	  echo "No Python 3 with matplotlib found (tried /usr/bin/python3 and python3 on PATH)."; \
-	  echo "Install Debian's python3-matplotlib (make deps does), or pass PYTHON=/path/to/python3."; \
-	  exit 1; \
-	fi
+reproduce: check-python build
 	@mkdir -p $(RESULTS)
 	$(KITE) simulate studies/paper/baseline.json --trace $(RESULTS)/baseline_trace.csv \
 	  --output $(RESULTS)/baseline_converged.json > /dev/null
