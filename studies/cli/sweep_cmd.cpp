@@ -144,17 +144,15 @@ int run_sweep_command(const SweepCliOptions& o) {
                   << "; run the same command with --resume to finish\n";
         return 128 + (sig != 0 ? sig : SIGINT);
     }
-    grid_file.commit(grid_json(study, points, run).dump(2) + "\n");
+    const nlohmann::ordered_json grid = grid_json(study, points, run);
+    grid_file.commit(grid.dump(2) + "\n");
     csv_file.commit(grid_csv(study, points, run));
     std::remove(so.checkpoint.c_str());
     if (!o.quiet) {
-        std::size_t ok = 0;
-        for (const auto& r : run.results) {
-            const std::string st = r["status"].get<std::string>();
-            ok += st == "converged" || st == "completed";
-        }
-        std::cerr << "kite sweep " << study.name << ": " << points.size() << " points, " << ok << " valid, "
-                  << points.size() - ok << " failed, in " << fixed(run.seconds, 1) << " s";
+        const auto& summary = grid.at("summary");
+        std::cerr << "kite sweep " << study.name << ": " << points.size() << " points, "
+                  << summary.at("converged").get<std::size_t>() << " valid, " << summary.at("failed").get<std::size_t>()
+                  << " failed, in " << fixed(run.seconds, 1) << " s";
         if (run.resumed) std::cerr << " (" << run.resumed << " resumed from the checkpoint)";
         std::cerr << "; wrote " << output << " and " << csv << '\n';
     }
