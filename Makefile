@@ -76,7 +76,8 @@ test-asan: deps
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  ctest --preset asan -j $(JOBS)
 
-# Each libFuzzer target for FUZZ_SECONDS, from the corpus kept in tests/fuzz/corpus (new
+# Each libFuzzer target for FUZZ_SECONDS, from the corpus kept in tests/fuzz/corpus (seeds,
+# the inputs behind past findings, and a merged corpus of earlier runs; new
 # finds go to build-fuzz/corpus). -timeout=1 makes any input slower than a second a failure.
 fuzz: deps-fuzz
 	cmake --preset fuzz
