@@ -145,6 +145,7 @@ int run_orbit_bench(const OrbitBenchOptions& o) {
         p.dt = o.reference_dt;
         p.orbit_rtol = o.reference_rtol;
         p.t_max = 1e5;
+        p.max_steps = 1e9;  // the march to 1e-12 takes far more steps than an evaluation's default budget
         ref[i] = simulate(p, Method::converged);
     }
     std::printf("reference: rk4, dt = %g s, located events, marched until the orbit agrees to %g (%.0f s wall)\n\n",
