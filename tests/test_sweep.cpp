@@ -8,6 +8,8 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstdio>
+#include <vector>
 #include <fstream>
 #include <string>
 
@@ -21,6 +23,16 @@ kite::Study study(const std::string& text) { return kite::parse_study(Json::pars
 
 double user(const kite::Params& p, const char* name) { return kite::get_user(p, *kite::find_param(name)); }
 
+
+// The first n lines of a text, each with its newline.
+std::string lines_of(const std::string& text, std::size_t n) {
+    std::size_t pos = 0;
+    for (std::size_t k = 0; k < n && pos != std::string::npos; ++k) {
+        pos = text.find('\n', pos);
+        if (pos != std::string::npos) ++pos;
+    }
+    return text.substr(0, pos);
+}
 
 std::string grid_text(const kite::Study& s, const std::vector<kite::Params>& pts, const kite::SweepRun& run) {
     return without_seconds(kite::grid_json(s, pts, run).dump(2));
@@ -109,6 +121,8 @@ TEST_CASE("Study errors name the file, the key path and what is allowed") {
         {R"({"name": "../x", "axes": [{"parameter": "V0", "values": [5]}]})", {"name", "not a valid name"}},
         {R"({"name": "x", "axes": [{"parameter": "V0", "range": {"from": 1, "to": 5, "count": 2000000}}]})",
          {"count", "at most"}},
+        {R"({"name": "x", "warm_start": 1, "axes": [{"parameter": "V0", "values": [5]}]})",
+         {"test.json", "warm_start", "true or false"}},
     };
     for (const auto& c : cases) {
         INFO(c.text);
@@ -184,6 +198,118 @@ TEST_CASE("A sweep stopped part way and resumed gives the uninterrupted grid") {
     // So is a damaged line that is not the last.
     std::ofstream(o.checkpoint, std::ios::app) << "garbage\n" << R"({"index": 0})" << "\n";
     CHECK_THROWS_WITH(kite::run_sweep(s, pts, o), Catch::Contains("damaged"));
+}
+
+TEST_CASE("Warm-start chains run along the innermost axis, fixed by the study alone") {
+    const auto s = study(R"({"name": "c", "axes": [{"parameter": "V0", "values": [5, 6]},
+                              {"parameter": "WLOAD", "range": {"from": 40, "to": 160, "count": 25}}]})");
+    CHECK(s.warm_start);  // the default
+    CHECK(s.row_length() == 25);
+    CHECK(s.chain_length() == kite::kWarmChain);
+    const auto short_rows = study(R"({"name": "c", "axes": [{"parameter": "WLOAD", "values": [60, 80, 100]},
+                                       {"parameter": "V0", "values": [5, 6]}]})");
+    CHECK(short_rows.chain_length() == 2);
+    CHECK(study(R"({"name": "c", "warm_start": false, "axes": [{"parameter": "V0", "values": [5, 6]}]})")
+              .chain_length() == 1);
+    // The paper's procedure starts from rest by definition.
+    CHECK(study(R"({"name": "c", "method": "paper", "axes": [{"parameter": "V0", "values": [5, 6]}]})")
+              .chain_length() == 1);
+
+    // On two threads, each point is evaluated after its chain predecessor (chains start at
+    // row positions 0, 8, 16 and 24) and hands its orbit on.
+    const auto pts = kite::expand(s);
+    std::vector<std::size_t> order;
+    std::vector<int> warm_started(pts.size(), -1);
+    const kite::Chains chains = kite::Chains::of(s);
+    kite::evaluate_all(
+        pts, kite::Method::orbit, 2,
+        [&](std::size_t i, const kite::BatchItem& item) {
+            order.push_back(i);
+            warm_started[i] = item.seed.valid() ? 1 : 0;
+        },
+        {}, nullptr, chains);
+    REQUIRE(order.size() == pts.size());
+    std::vector<std::size_t> position(pts.size());
+    for (std::size_t k = 0; k < order.size(); ++k) position[order[k]] = k;
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+        const std::size_t r = i % 25;
+        if (r % 8 != 0) CHECK(position[i - 1] < position[i]);
+        CHECK(warm_started[i] == 1);  // every point converged
+    }
+}
+
+TEST_CASE("Warm starts leave the grid as it is from rest, to the accuracy target") {
+    const char* text = R"({"name": "w", "method": "orbit", "warm_start": %s,
+        "axes": [{"parameter": "V0", "values": [5, 6.5]},
+                 {"parameter": "WLOAD", "range": {"from": 40, "to": 150, "count": 12}}]})";
+    char warm_text[512], cold_text[512];
+    std::snprintf(warm_text, sizeof warm_text, text, "true");
+    std::snprintf(cold_text, sizeof cold_text, text, "false");
+    const auto warm = study(warm_text), cold = study(cold_text);
+    const auto pts = kite::expand(warm);
+    kite::SweepOptions one, two;
+    one.threads = 1;
+    two.threads = 2;
+    const auto w1 = kite::run_sweep(warm, pts, one);
+    const auto w2 = kite::run_sweep(warm, pts, two);
+    const auto c2 = kite::run_sweep(cold, pts, two);
+    CHECK(grid_text(warm, pts, w1) == grid_text(warm, pts, w2));  // still deterministic
+    const Json gw = kite::grid_json(warm, pts, w2), gc = kite::grid_json(cold, pts, c2);
+    REQUIRE(gw["points"].size() == gc["points"].size());
+    double simulated_warm = 0.0, simulated_cold = 0.0;
+    int compared = 0;
+    for (std::size_t i = 0; i < gw["points"].size(); ++i) {
+        const Json& a = gw["points"][i];
+        const Json& b = gc["points"][i];
+        INFO("point " << i << ": warm " << a["status"] << ", cold " << b["status"]);
+        REQUIRE(a["status"] == b["status"]);
+        simulated_warm += a["metrics"]["simulated_s"].get<double>();
+        simulated_cold += b["metrics"]["simulated_s"].get<double>();
+        if (a["status"] != "converged") continue;
+        ++compared;
+        for (const char* m : {"cp", "period_s", "flywheel_mean_radps", "power_W"}) {
+            const double x = a["metrics"][m].get<double>(), y = b["metrics"][m].get<double>();
+            INFO(m << ": warm " << x << ", cold " << y);
+            CHECK(std::abs(x - y) <= 1e-6 * std::abs(y));
+        }
+    }
+    CHECK(compared >= 20);
+    // The warm starts did happen: far less simulated time in all.
+    CHECK(simulated_warm < 0.8 * simulated_cold);
+}
+
+TEST_CASE("A warm-start sweep resumed mid-chain gives the uninterrupted grid") {
+    // One row of 16 loads: two chains of 8. Stopped after 5 points on one thread, the
+    // first chain is cut in the middle; its next point must start from the recorded seed.
+    const auto d = scratch("resume_warm");
+    const auto s = study(R"({"name": "rw", "method": "orbit",
+        "axes": [{"parameter": "WLOAD", "range": {"from": 45, "to": 120, "count": 16}}]})");
+    const auto pts = kite::expand(s);
+    const auto whole = kite::run_sweep(s, pts, {});
+    kite::SweepOptions o;
+    o.threads = 1;
+    o.checkpoint = (d / "rw.checkpoint").string();
+    std::atomic<bool> stop{false};
+    o.cancel = &stop;
+    o.progress = [&](std::size_t done, std::size_t) { stop = done >= 5; };
+    const auto part = kite::run_sweep(s, pts, o);
+    REQUIRE(part.evaluated == 5);
+    // Points 0-4 are in the checkpoint with the seeds of their successors.
+    const std::string ck = slurp(o.checkpoint);
+    CHECK(lines(ck) == 6);
+    CHECK(ck.find("\"seed\"") != std::string::npos);
+    o.cancel = nullptr;
+    o.progress = {};
+    o.resume = true;
+    const auto rest = kite::run_sweep(s, pts, o);
+    REQUIRE(rest.complete);
+    CHECK(grid_text(s, pts, rest) == grid_text(s, pts, whole));
+
+    // A seed that is not a seed makes the line damaged.
+    std::ofstream(d / "bad.checkpoint") << lines_of(ck, 1) << R"({"index": 3, "status": "converged", "metrics": {}, "seed": [1, 2]})"
+                                        << "\n";
+    o.checkpoint = (d / "bad.checkpoint").string();
+    CHECK_THROWS_WITH(kite::run_sweep(s, pts, o), Catch::Contains("line 2") && Catch::Contains("damaged"));
 }
 
 TEST_CASE("A point that fails is recorded and the sweep goes on") {

@@ -5,7 +5,9 @@
 #include "kite/io.hpp"
 #include "kite/sweep.hpp"
 
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <chrono>
 #include <csignal>
 #include <iomanip>
@@ -196,40 +198,74 @@ namespace kite::cli {
 namespace {
 
 // The benchmark's study: 100 points around the baseline (4 wind speeds x 25 loads).
-nlohmann::ordered_json bench_study_json(const std::string& method) {
+nlohmann::ordered_json bench_study_json(const std::string& method, bool warm) {
     return nlohmann::ordered_json::parse(R"({
       "name": "bench_sweep",
       "description": "kite bench sweep: 4 wind speeds x 25 loads around the baseline",
       "method": ")" + method + R"(",
+      "warm_start": )" + (warm ? "true" : "false") + R"(,
       "axes": [{"parameter": "V0", "values": [5, 5.5, 6, 6.5]},
                {"parameter": "WLOAD", "range": {"from": 40, "to": 160, "count": 25}}]})");
 }
 
+// The grid without its timing, for comparing runs.
+std::string grid_text(const Study& study, const std::vector<Params>& points, const SweepRun& run) {
+    nlohmann::ordered_json g = grid_json(study, points, run);
+    g["summary"].erase("seconds");
+    return g.dump();
+}
+
 int run_bench_sweep(const std::string& method_text) {
-    const Study study = parse_study(bench_study_json(method_text), "kite bench sweep");
-    const std::vector<Params> points = expand(study);
-    std::cout << "kite bench sweep: " << points.size() << " points (V0 x WLOAD), method " << method_name(study.method)
-              << ", " << omp_cores() << " cores\n";
-    std::cout << "threads  seconds  points/s\n";
-    std::string first_grid;
+    std::cout << "kite bench sweep: 100 points (4 V0 x 25 WLOAD), method " << method_text << ", " << omp_cores()
+              << " cores; each point from rest (cold) and with warm-start chains of up to " << kWarmChain
+              << " points (warm)\n";
+    std::cout << "start  threads  seconds  points/s\n";
+    double rate[2][2] = {{0, 0}, {0, 0}};  // [warm][threads - 1]
     bool identical = true;
-    double rate1 = 0.0, rate2 = 0.0;
-    for (const int threads : {1, 2}) {
-        SweepOptions so;
-        so.threads = threads;
-        const SweepRun run = run_sweep(study, points, so);
-        nlohmann::ordered_json g = grid_json(study, points, run);
-        g["summary"].erase("seconds");
-        const std::string text = g.dump();
-        if (first_grid.empty()) first_grid = text;
-        identical = identical && text == first_grid;
-        const double rate = static_cast<double>(points.size()) / run.seconds;
-        (threads == 1 ? rate1 : rate2) = rate;
-        std::cout << std::left << std::setw(9) << threads << std::setw(9) << fixed(run.seconds, 2) << fixed(rate, 2)
-                  << '\n';
+    std::vector<nlohmann::ordered_json> grids[2];
+    for (const bool warm : {false, true}) {
+        const Study study = parse_study(bench_study_json(method_text, warm), "kite bench sweep");
+        const std::vector<Params> points = expand(study);
+        std::string first;
+        for (const int threads : {1, 2}) {
+            SweepOptions so;
+            so.threads = threads;
+            const SweepRun run = run_sweep(study, points, so);
+            const std::string text = grid_text(study, points, run);
+            if (first.empty()) first = text;
+            identical = identical && text == first;
+            const double r = static_cast<double>(points.size()) / run.seconds;
+            rate[warm][threads - 1] = r;
+            std::cout << std::left << std::setw(7) << (warm ? "warm" : "cold") << std::setw(9) << threads
+                      << std::setw(9) << fixed(run.seconds, 2) << fixed(r, 2) << '\n';
+            if (threads == 2) grids[warm] = grid_json(study, points, run)["points"];
+        }
     }
-    std::cout << "speed-up with 2 threads: " << fixed(rate2 / rate1, 2) << " (target >= 1.8); grids identical: "
+    // Warm against cold, point by point: the same statuses, and Cp to the accuracy target.
+    std::size_t status_diff = 0, compared = 0;
+    double worst = 0.0;
+    for (std::size_t i = 0; i < grids[0].size(); ++i) {
+        const auto& c = grids[0][i];
+        const auto& w = grids[1][i];
+        if (c["status"] != w["status"]) {
+            ++status_diff;
+            continue;
+        }
+        if (!c["metrics"].contains("cp")) continue;
+        const double a = c["metrics"]["cp"].get<double>(), b = w["metrics"]["cp"].get<double>();
+        worst = std::max(worst, std::abs(b - a) / std::abs(a));
+        ++compared;
+    }
+    std::ostringstream err;
+    err.precision(2);
+    err << std::scientific << worst;
+    std::cout << "speed-up with 2 threads: cold " << fixed(rate[0][1] / rate[0][0], 2) << ", warm "
+              << fixed(rate[1][1] / rate[1][0], 2) << " (target >= 1.8); grids identical on 1 and 2 threads: "
               << (identical ? "yes" : "NO") << '\n';
+    std::cout << "warm starts: " << fixed(rate[1][1] / rate[0][1], 2) << "x the points/s of cold on 2 threads ("
+              << fixed(rate[1][0] / rate[0][0], 2) << "x on 1); statuses that differ: " << status_diff
+              << "; worst |dCp|/Cp against cold over " << compared << " points: " << err.str()
+              << " (target <= 1e-6)\n";
     return identical ? kExitOk : kExitInternal;
 }
 
@@ -238,7 +274,8 @@ int run_bench_sweep(const std::string& method_text) {
 Command add_bench_sweep(CLI::App& bench) {
     auto method = std::make_shared<std::string>("converged");
     CLI::App* app = bench.add_subcommand(
-        "sweep", "Points per second of the sweep engine on one and on two threads (100 points), and their ratio.");
+        "sweep", "Points per second of the sweep engine on one and on two threads (100 points), from rest and with "
+        "warm starts, the ratios, and the warm grid's largest Cp difference from the cold one.");
     app->add_option("--method", *method, "Evaluation method of the benchmark's points.")->capture_default_str();
     return {app, [method] { return run_bench_sweep(*method); }};
 }

@@ -127,6 +127,12 @@ std::size_t Study::size() const {
     return n;
 }
 
+std::size_t Study::chain_length() const {
+    // The paper method always starts from rest (its procedure), so a seed has no use there.
+    if (!warm_start || method == Method::paper || groups.empty()) return 1;
+    return std::min(kWarmChain, groups.back().size());
+}
+
 std::vector<const ParamInfo*> Study::varying() const {
     std::vector<const ParamInfo*> out;
     for (const auto& g : groups)
@@ -138,8 +144,8 @@ std::vector<const ParamInfo*> Study::varying() const {
 Study parse_study(const Json& j, const std::string& source) {
     const Where top{source, ""};
     if (!j.is_object()) top.fail("a study must be a JSON object with \"name\", \"axes\" and optional \"description\", "
-                                 "\"method\", \"base\", \"links\"");
-    only_keys(j, top, {"name", "description", "method", "base", "axes", "links"});
+                                 "\"method\", \"warm_start\", \"base\", \"links\"");
+    only_keys(j, top, {"name", "description", "method", "warm_start", "base", "axes", "links"});
     Study s;
     s.json = j;
     s.source = source;
@@ -155,6 +161,10 @@ Study parse_study(const Json& j, const std::string& source) {
         const auto method = parse_method(m);
         if (!method) top.at("method").fail("unknown method \"" + m + "\"; allowed: " + method_list());
         s.method = *method;
+    }
+    if (j.contains("warm_start")) {
+        if (!j.at("warm_start").is_boolean()) top.at("warm_start").fail("expected true or false");
+        s.warm_start = j.at("warm_start").get<bool>();
     }
     if (j.contains("base")) {
         // Parameter-file format; the error names the key inside "base".

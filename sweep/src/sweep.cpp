@@ -3,11 +3,15 @@
 #include <omp.h>
 
 #include <cerrno>
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstring>
 #include <exception>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
+#include <utility>
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -19,18 +23,20 @@ namespace {
 using Json = nlohmann::ordered_json;
 
 constexpr const char* kCheckpointTag = "kitepower sweep checkpoint";
-constexpr int kCheckpointVersion = 1;
+// Version 2: warm-start chains, and the orbit seeds they need in the lines.
+constexpr int kCheckpointVersion = 2;
 
-BatchItem evaluate_one(const Params& p, Method method) {
+BatchItem evaluate_one(const Params& p, Method method, const OrbitSeed* warm, bool want_seed) {
     BatchItem item;
     try {
-        const Result r = simulate(p, method);
+        const Result r = simulate(p, method, nullptr, warm, want_seed ? &item.seed : nullptr);
         item.ok = is_success(r.status);
         item.status = std::string(status_name(r.status));
         item.message = r.message;
         item.metrics = r.metrics;
     } catch (const std::exception& e) {
         item.ok = false;
+        item.seed = OrbitSeed{};
         item.status = kInternalErrorStatus;
         item.message = std::string("the evaluation failed: ") + e.what();
     }
@@ -95,7 +101,7 @@ Json header_json(const Study& s, std::size_t n) {
 // Reads a checkpoint into `results`; returns the byte length of its valid part (a final
 // line cut short by a kill is dropped) and the number of points it held.
 std::pair<std::size_t, std::size_t> read_checkpoint(const std::string& path, const Study& s,
-                                                    std::vector<Json>& results) {
+                                                    std::vector<Json>& results, std::vector<OrbitSeed>& seeds) {
     std::ifstream in(path, std::ios::binary);
     std::stringstream buf;
     buf << in.rdbuf();
@@ -127,6 +133,24 @@ std::pair<std::size_t, std::size_t> read_checkpoint(const std::string& path, con
                 throw InputError(path + ": line " + std::to_string(line_no) + " of the checkpoint is damaged" + again);
             const auto i = j["index"].get<std::size_t>();
             j.erase("index");
+            if (j.contains("seed")) {
+                const Json& a = j["seed"];
+                std::array<double, OrbitSeed::kSize> v{};
+                bool good = a.is_array() && a.size() == v.size();
+                for (std::size_t k = 0; good && k < v.size(); ++k) {
+                    good = a[k].is_number();
+                    if (good) v[k] = a[k].get<double>();
+                }
+                try {
+                    if (good) seeds[i] = OrbitSeed::from_array(v);
+                } catch (const std::invalid_argument&) {
+                    good = false;
+                }
+                if (!good)
+                    throw InputError(path + ": line " + std::to_string(line_no) + " of the checkpoint is damaged" +
+                                     again);
+                j.erase("seed");
+            }
             if (results[i].is_null()) ++count;
             results[i] = std::move(j);
         }
@@ -150,25 +174,44 @@ std::string csv_quote(const std::string& s) {
 
 }  // namespace
 
+std::vector<std::pair<std::size_t, std::size_t>> chain_ranges(std::size_t n, const Chains& c) {
+    const std::size_t row = std::max<std::size_t>(c.row, 1), len = std::max<std::size_t>(c.chain, 1);
+    std::vector<std::pair<std::size_t, std::size_t>> out;
+    for (std::size_t b = 0; b < n; b += row)
+        for (std::size_t i = b; i < std::min(b + row, n); i += len) out.emplace_back(i, std::min({i + len, b + row, n}));
+    return out;
+}
+
 void evaluate_all(const std::vector<Params>& points, Method method, int threads,
                   const std::function<void(std::size_t, const BatchItem&)>& on_done,
-                  const std::function<bool(std::size_t)>& skip, const std::atomic<bool>* cancel) {
+                  const std::function<bool(std::size_t)>& skip, const std::atomic<bool>* cancel,
+                  const Chains& chains) {
     const int nt = threads > 0 ? threads : omp_get_max_threads();
-    const auto n = static_cast<long>(points.size());
+    const auto ranges = chain_ranges(points.size(), chains);
+    const bool warm = chains.chain > 1;
+    const auto n = static_cast<long>(ranges.size());
     std::exception_ptr callback_error;
 #pragma omp parallel for schedule(dynamic, 1) num_threads(nt)
     for (long k = 0; k < n; ++k) {
-        const auto i = static_cast<std::size_t>(k);
-        if ((cancel && cancel->load()) || (skip && skip(i))) continue;
-        const BatchItem item = evaluate_one(points[i], method);
+        const auto [begin, end] = ranges[static_cast<std::size_t>(k)];
+        OrbitSeed seed;  // the orbit of the chain's previous point, if it converged
+        for (std::size_t i = begin; i < end; ++i) {
+            if (cancel && cancel->load()) break;
+            if (skip && skip(i)) {
+                seed = warm && chains.seed_of ? chains.seed_of(i) : OrbitSeed{};
+                continue;
+            }
+            const BatchItem item = evaluate_one(points[i], method, warm && seed.valid() ? &seed : nullptr, warm);
+            seed = item.seed;
 #pragma omp critical(kite_evaluate_all)
-        {
-            // An exception must not leave an OpenMP region: keep the first, stop the rest.
-            if (!callback_error) {
-                try {
-                    on_done(i, item);
-                } catch (...) {
-                    callback_error = std::current_exception();
+            {
+                // An exception must not leave an OpenMP region: keep the first, stop the rest.
+                if (!callback_error) {
+                    try {
+                        on_done(i, item);
+                    } catch (...) {
+                        callback_error = std::current_exception();
+                    }
                 }
             }
         }
@@ -181,6 +224,8 @@ SweepRun run_sweep(const Study& s, const std::vector<Params>& points, const Swee
     SweepRun run;
     run.results.assign(points.size(), Json());
 
+    std::vector<OrbitSeed> seeds(points.size());  // of the points done in an earlier run
+    Chains chains = Chains::of(s);
     std::unique_ptr<CheckpointWriter> ckpt;
     if (!o.checkpoint.empty()) {
         const bool exists = ::access(o.checkpoint.c_str(), F_OK) == 0;
@@ -189,7 +234,7 @@ SweepRun run_sweep(const Study& s, const std::vector<Params>& points, const Swee
                              "it, or delete it to start over");
         std::size_t valid = 0;
         if (exists) {
-            const auto [len, count] = read_checkpoint(o.checkpoint, s, run.results);
+            const auto [len, count] = read_checkpoint(o.checkpoint, s, run.results, seeds);
             valid = len;
             run.resumed = count;
             if (::truncate(o.checkpoint.c_str(), static_cast<off_t>(valid)) != 0)
@@ -198,6 +243,15 @@ SweepRun run_sweep(const Study& s, const std::vector<Params>& points, const Swee
         ckpt = std::make_unique<CheckpointWriter>(o.checkpoint);
         if (valid == 0) ckpt->line(header_json(s, points.size()).dump());
     }
+
+    chains.seed_of = [&seeds](std::size_t i) { return seeds[i]; };
+    // Whether a later point of i's chain starts from i's orbit: then its seed goes into
+    // the checkpoint, for a resumed run.
+    const std::size_t row = chains.row, len = chains.chain;
+    const auto seeds_next = [row, len](std::size_t i) {
+        const std::size_t r = i % row;
+        return len > 1 && r % len != len - 1 && r + 1 < row;
+    };
 
     std::size_t done = run.resumed;
     if (o.progress) o.progress(done, points.size());
@@ -208,17 +262,19 @@ SweepRun run_sweep(const Study& s, const std::vector<Params>& points, const Swee
             line["index"] = i;
             const Json result = result_json(item);
             for (const auto& [k, v] : result.items()) line[k] = v;
+            if (ckpt && item.seed.valid() && seeds_next(i)) line["seed"] = item.seed.to_array();
             const std::string text = line.dump();
             if (ckpt) ckpt->line(text);
             // The grid takes the line as read back, exactly as a resumed run would.
             Json back = Json::parse(text);
             back.erase("index");
+            back.erase("seed");
             run.results[i] = std::move(back);
             ++run.evaluated;
             ++done;
             if (o.progress) o.progress(done, points.size());
         },
-        [&](std::size_t i) { return !run.results[i].is_null(); }, o.cancel);
+        [&](std::size_t i) { return !run.results[i].is_null(); }, o.cancel, chains);
 
     run.complete = done == points.size();
     run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

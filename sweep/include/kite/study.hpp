@@ -2,7 +2,7 @@
 // list of parameter sets, in a fixed order, that the sweep engine evaluates.
 //
 // File format (README "Sweep studies"):
-//   {"name": "...", "description": "...", "method": "converged",
+//   {"name": "...", "description": "...", "method": "converged", "warm_start": true,
 //    "base": {"NAME": value, ...},
 //    "axes": [{"parameter": "V0", "values": [5, 6, 7]},
 //             {"parameter": "WLOAD", "range": {"from": 20, "to": 200, "count": 19}},
@@ -11,6 +11,9 @@
 // Axes combine as a product, the first axis outermost (slowest) and the last innermost.
 // The axes inside a "zip" advance together and must have the same length. A link sets
 // its parameter to factor x the other parameter's value at each point (interface units).
+// With "warm_start" (the default) the points are evaluated in chains of up to kWarmChain
+// consecutive points along the innermost axis, each started from the orbit of the one
+// before it (see sweep.hpp).
 #pragma once
 
 #include "kite/params.hpp"
@@ -44,6 +47,10 @@ struct Link {
 
 // The largest number of points a study may expand to.
 inline constexpr std::size_t kMaxStudyPoints = 1'000'000;
+// The longest chain of warm-started points. Chains are fixed by the study alone, never by
+// the number of threads, so results stay deterministic; short chains keep enough of them
+// to share among the threads.
+inline constexpr std::size_t kWarmChain = 8;
 
 struct Study {
     nlohmann::ordered_json json;  // the study as read, for the result grid
@@ -51,11 +58,17 @@ struct Study {
     std::string name;
     std::string description;
     Method method = Method::converged;
+    bool warm_start = true;       // start each point from its chain predecessor's orbit
     Params base;                  // defaults with "base" applied (not finalized)
     std::vector<AxisGroup> groups;
     std::vector<Link> links;
 
     std::size_t size() const;  // number of points
+    // Points per warm-start chain: kWarmChain or the innermost axis's length, whichever
+    // is smaller; 1 (every point on its own) without warm starts or with the paper method.
+    std::size_t chain_length() const;
+    // Points per row of the innermost axis (chains never cross a row).
+    std::size_t row_length() const { return groups.empty() ? 1 : groups.back().size(); }
     // The parameters that vary between points: axis parameters, then link targets.
     std::vector<const ParamInfo*> varying() const;
 };

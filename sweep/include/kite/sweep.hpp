@@ -2,10 +2,13 @@
 // checkpoint so an interrupted sweep loses nothing, and builds the result grid.
 //
 // Determinism (DESIGN.md principle 6): the points are listed first, the results are
-// pre-sized and each task writes only its own slot; every point is evaluated on its own,
-// so the grid is the same on any number of threads. Each finished point is appended to
-// the checkpoint as one JSON line, and the grid is assembled from those same lines, so a
-// resumed sweep gives the grid an uninterrupted one gives, byte for byte.
+// pre-sized and each task writes only its own slot. A task is one point, or with warm
+// starts one chain of consecutive points evaluated in order, each started from the orbit
+// of the one before it; the chains are fixed by the study, so the grid is the same on any
+// number of threads. Each finished point is appended to the checkpoint as one JSON line
+// (with its orbit seed when a later point of its chain starts from it), and the grid is
+// assembled from those same lines, so a resumed sweep gives the grid an uninterrupted one
+// gives, byte for byte.
 #pragma once
 
 #include "kite/study.hpp"
@@ -33,10 +36,25 @@ struct BatchItem {
     std::string status;
     std::string message;
     Metrics metrics;
+    OrbitSeed seed;             // with warm starts, the orbit found (valid() when converged)
 };
+
+// Warm-start chains: the points form rows of `row` consecutive points, each row is cut
+// into chains of `chain` points (the last one may be shorter), and each point of a chain
+// starts from the orbit of the one before it, or from rest when that one failed.
+// `seed_of(i)` gives the seed of a skipped point (one done in an earlier run); it is
+// called from the worker threads. chain = 1: every point on its own, from rest.
+struct Chains {
+    std::size_t row = 1;
+    std::size_t chain = 1;
+    std::function<OrbitSeed(std::size_t)> seed_of;
+    static Chains of(const Study& s) { return {s.row_length(), s.chain_length(), {}}; }
+};
+
 void evaluate_all(const std::vector<Params>& points, Method method, int threads,
                   const std::function<void(std::size_t, const BatchItem&)>& on_done,
-                  const std::function<bool(std::size_t)>& skip = {}, const std::atomic<bool>* cancel = nullptr);
+                  const std::function<bool(std::size_t)>& skip = {}, const std::atomic<bool>* cancel = nullptr,
+                  const Chains& chains = {});
 
 struct SweepOptions {
     int threads = 0;         // 0: one per core
