@@ -42,6 +42,10 @@ inline bool event_active(EventId e, const Mode& mode) {
     }
 }
 
+// Whether an event function reads the auxiliary quantities (only the clutch force does);
+// the others are functions of the state alone.
+inline bool event_needs_aux(EventId e) { return e == EV_DISENGAGE; }
+
 inline double event_value(EventId e, const Model& m, const State& x, const Aux& a) {
     switch (e) {
         case EV_ENGAGE: return m.n * x[OM] - x[OMF];
@@ -196,25 +200,42 @@ protected:
 
     // Illinois (modified regula falsi) on G(tau) = g(solution at tau into the step), where
     // `at(tau, x, f)` returns the Aux of the stepper's own solution at tau (the RK4 step
-    // of length tau, or the Dormand-Prince interpolant). Returns the right end of the
-    // final bracket (where the event has crossed) and its state.
-    template <class At>
-    double locate(EventId id, double g_lo, double h_hi, State& x_hi, State& f_hi, Aux& a_hi, At&& at) const {
+    // of length tau, or the Dormand-Prince interpolant) and `state_at(tau, x)` gives the
+    // state alone. An event function of the state alone (all but the clutch force) is
+    // iterated on the state, and the right-hand side is evaluated once, at the end: the
+    // same iterates and the same root, without a right-hand side per iterate. Returns
+    // the right end of the final bracket (where the event has crossed) and its state.
+    template <class At, class StateAt>
+    double locate(EventId id, double g_lo, double h_hi, State& x_hi, State& f_hi, Aux& a_hi, At&& at,
+                  StateAt&& state_at) const {
         double lo = 0.0, hi = h_hi;
         double G_lo = g_lo, G_hi = event_value(id, m_, x_hi, a_hi);
+        const bool state_only = !event_needs_aux(id);
+        bool moved = false;  // hi moved inside the step: f_hi and a_hi are still to compute
         int side = 0;
         State xc, fc;
         for (int iter = 0; iter < 200 && hi - lo > kEventTimeTol; ++iter) {
             double c = hi - G_hi * (hi - lo) / (G_hi - G_lo);
             if (!(c > lo && c < hi)) c = 0.5 * (lo + hi);
-            const Aux ac = at(c, xc, fc);
-            const double Gc = event_value(id, m_, xc, ac);
+            double Gc;
+            Aux ac{};
+            if (state_only) {
+                state_at(c, xc);
+                Gc = event_value(id, m_, xc, a_hi);  // a_hi is not read for these events
+            } else {
+                ac = at(c, xc, fc);
+                Gc = event_value(id, m_, xc, ac);
+            }
             if (Gc >= 0.0) {
                 hi = c;
                 G_hi = Gc;
                 x_hi = xc;
-                f_hi = fc;
-                a_hi = ac;
+                if (state_only) {
+                    moved = true;
+                } else {
+                    f_hi = fc;
+                    a_hi = ac;
+                }
                 if (side == +1) G_lo *= 0.5;
                 side = +1;
             } else {
@@ -224,21 +245,22 @@ protected:
                 side = -1;
             }
         }
+        if (moved) a_hi = at(hi, x_hi, f_hi);
         return hi;
     }
 
     // Given a step of length h from (x, f) to x1 with f1, a1 at its end and the events
     // that crossed inside it, finds the earliest crossing, moves the state there, applies
     // the events and restarts from the event. Returns the events fired.
-    template <class At>
+    template <class At, class StateAt>
     EventMask finish_with_events(EventMask active, const std::array<double, N_EVENTS>& g0, double h, State& x1,
-                                 State& f1, Aux& a1, EventMask crossed, At&& at) {
+                                 State& f1, Aux& a1, EventMask crossed, At&& at, StateAt&& state_at) {
         // Each candidate that has still crossed by the current right end shrinks the
         // bracket to its own root.
         for (int e = 0; e < N_EVENTS; ++e) {
             const auto id = static_cast<EventId>(e);
             if (!(crossed & bit(id)) || event_value(id, m_, x1, a1) < 0.0) continue;
-            h = locate(id, g0[e], h, x1, f1, a1, at);
+            h = locate(id, g0[e], h, x1, f1, a1, at, state_at);
         }
         const EventMask fired = crossings(active, g0, x1, a1);
         clock.advance(h);
@@ -302,10 +324,13 @@ public:
             return 0;
         }
         const double s = t_ramp();
-        return finish_with_events(active, g0, h, x1, f1, a1, crossed, [&](double tau, State& xc, State& fc) {
-            rk4(tau, xc);
-            return evaluate(m_, mode, s + tau, xc, fc);
-        });
+        return finish_with_events(
+            active, g0, h, x1, f1, a1, crossed,
+            [&](double tau, State& xc, State& fc) {
+                rk4(tau, xc);
+                return evaluate(m_, mode, s + tau, xc, fc);
+            },
+            [&](double tau, State& xc) { rk4(tau, xc); });
     }
 
     long steps() const { return 0; }
@@ -425,12 +450,17 @@ public:
             r_[3] = r_[1] - h * k_[6] - r_[2];
             r_[4] = h * (d1 * k_[0] + d3 * k_[2] + d4 * k_[3] + d5 * k_[4] + d6 * k_[5] + d7 * k_[6]);
             State f1 = k_[6];
-            const EventMask fired =
-                finish_with_events(active, g0, h, x1, f1, a1, crossed, [&](double tau, State& xc, State& fc) {
-                    const double th = tau / h, th1 = 1.0 - th;
-                    xc = r_[0] + th * (r_[1] + th1 * (r_[2] + th * (r_[3] + th1 * r_[4])));
+            const auto interpolate = [&](double tau, State& xc) {
+                const double th = tau / h, th1 = 1.0 - th;
+                xc = r_[0] + th * (r_[1] + th1 * (r_[2] + th * (r_[3] + th1 * r_[4])));
+            };
+            const EventMask fired = finish_with_events(
+                active, g0, h, x1, f1, a1, crossed,
+                [&](double tau, State& xc, State& fc) {
+                    interpolate(tau, xc);
                     return evaluate(m_, mode, s + tau, xc, fc);
-                });
+                },
+                interpolate);
             restart();
             return fired;
         }
