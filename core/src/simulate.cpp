@@ -538,9 +538,10 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
     // A cold start far from the orbit first converges on the map integrated at a coarse
     // tolerance (a cycle costs about 60 % as much), Jacobian included; the last few
     // iterations then run at ode_rtol. Inexact Newton: the coarse phase only has to bring
-    // z close, so its integration error does not reach the answer.
+    // z close, so its integration error does not reach the answer. The start-up transient
+    // to the first minimum runs at ode_rtol, so that a failure there, or the march from
+    // that minimum, is exactly the converged method's.
     bool coarse = In::kAdaptive && !use_warm && p.ode_rtol < kCoarseTol;
-    if (coarse) in.set_tolerances(kCoarseTol, std::max(p.ode_atol, kCoarseTol));
 
     if (use_warm) {
         z = to_vec(warm->z);
@@ -559,6 +560,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
                          "engaged on a flywheel at rest)",
                          false);
         z = section_of(in);
+        if (coarse) in.set_tolerances(kCoarseTol, std::max(p.ode_atol, kCoarseTol));
         // One plain cycle first lets the fast modes (multipliers about 0.1) die out, so
         // that the Jacobian is taken where the map is closer to linear.
         for (int k = 0; k < kWarmupCycles; ++k) {
