@@ -313,6 +313,10 @@ Result fail(const Failure& f, double simulated) {
     return r;
 }
 
+// Section distances below this are the rounding noise of the integration (a cycle is
+// tens of thousands of steps at a small dt), and so are the ratios between them.
+constexpr double kNoiseDistance = 1e-11;
+
 // Distance between the states at two successive arm minima, relative to each state's
 // magnitude or its natural unit (1 rad, 1 rad/s, 1 m/s), whichever is larger; the
 // period is compared relative to itself.
@@ -376,6 +380,7 @@ Result run_converged(const Model& m, In& in, std::vector<TraceRow>* trace, bool 
     Clock t_prev = in.clock;
     double T_prev = 0.0;
     std::deque<double> ratios;  // successive distance ratios: the return map's contraction
+    std::deque<double> measured;  // the latest ones above the noise floor
     double d_prev = 0.0, residual = kInf, multiplier = kInf;
     int n_min = 1;
     for (;;) {
@@ -392,13 +397,22 @@ Result run_converged(const Model& m, In& in, std::vector<TraceRow>* trace, bool 
                 ratios.push_back(d / d_prev);
                 if (ratios.size() > 4) ratios.pop_front();
                 // Above rounding noise, the ratio estimates the slowest multiplier.
-                if (d > 1e-11 && d_prev > 1e-11) multiplier = d / d_prev;
+                if (d > kNoiseDistance && d_prev > kNoiseDistance) {
+                    multiplier = d / d_prev;
+                    measured.push_back(multiplier);
+                    if (measured.size() > 4) measured.pop_front();
+                }
             }
             d_prev = d;
             // The error of the latest state is about d lambda/(1-lambda) for a
             // contraction lambda; use the largest recent ratio to stay on the safe side.
-            // Once d is far below the tolerance the ratios are rounding noise.
-            const double lambda = ratios.empty() ? 1.0 : *std::max_element(ratios.begin(), ratios.end());
+            // Near the noise floor the ratios are rounding noise (often above 1), and the
+            // contraction is the one last measured above it.
+            double lambda = ratios.empty() ? 1.0 : *std::max_element(ratios.begin(), ratios.end());
+            if (d <= kNoiseDistance && measured.size() >= 2) {
+                const double m_max = *std::max_element(measured.begin(), measured.end());
+                if (m_max < 1.0) lambda = m_max;
+            }
             residual = lambda < 1.0 ? d / (1.0 - lambda) : kInf;
             const bool converged = (ratios.size() >= 4 && residual <= p.orbit_rtol) || d <= 1e-3 * p.orbit_rtol;
             if (converged) {

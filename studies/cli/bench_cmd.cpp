@@ -144,7 +144,7 @@ int run_orbit_bench(const OrbitBenchOptions& o) {
         p.integrator = static_cast<double>(IntegratorKind::rk4);
         p.dt = o.reference_dt;
         p.orbit_rtol = o.reference_rtol;
-        p.t_max = 1e5;
+        p.t_max = 5000.0;  // the references converge within about 800 s
         p.max_steps = 1e9;  // the march to 1e-12 takes far more steps than an evaluation's default budget
         ref[i] = simulate(p, Method::converged);
     }
