@@ -219,6 +219,29 @@ TEST_CASE("Warm starts do not change the answer, and runs are deterministic") {
     }
 }
 
+TEST_CASE("An unstable orbit is reported as unstable_orbit, with its multiplier") {
+    // Found among the random designs of test_properties: no profile drag, a low span
+    // efficiency and a light, long arm. Newton's method converges on a periodic orbit whose
+    // return map has a multiplier of about 2: it exists, but nothing settles on it.
+    const Params p = from({"CD0=0", "e0=0.08026104351472364", "WK=40.85184074759293", "RA=3.628879926172469",
+                           "RCTR=2.5249196602447825", "WBA=101.88567645365687", "IAD=296.4832667993992",
+                           "RFG=0.02494500387202238", "theta0=-31.249700244415436"});
+    OrbitSeed out;
+    const Result r = kite::simulate(p, Method::orbit, nullptr, nullptr, &out);
+    INFO(r.message);
+    REQUIRE(r.status == Status::unstable_orbit);
+    CHECK(!kite::is_success(r.status));
+    CHECK(metric(r, "orbit_multiplier") > 1.5);
+    CHECK(metric(r, "orbit_residual") <= p.orbit_rtol);  // the orbit itself was found
+    CHECK_THAT(r.message, Catch::Contains("unstable") && Catch::Contains("multiplier"));
+    CHECK(!r.metrics.get("cp").has_value());
+    CHECK(!out.valid());  // nothing to warm-start a neighbour from
+    // Marching from rest does not settle on it either.
+    Params q = p;
+    q.t_max = 200.0;
+    CHECK(kite::simulate(q, Method::converged).status == Status::not_converged);
+}
+
 TEST_CASE("An orbit that does not exist is reported as such, never as converged") {
     struct Case {
         std::vector<const char*> sets;
