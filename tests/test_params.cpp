@@ -1,4 +1,6 @@
 // The parameter registry: defaults, ranges, names, JSON and --set input, derived values.
+#include "support.hpp"
+
 #include "kite/params.hpp"
 
 #include <catch2/catch.hpp>
@@ -25,8 +27,10 @@ std::string error_of(F&& f) {
     return "";
 }
 
+// Writes a file into this test's scratch directory (never the working directory).
 std::string write_temp(const std::string& name, const std::string& content) {
-    const std::string path = "kite_test_" + name;
+    static const kite_test::fs::path dir = kite_test::scratch("params");
+    const std::string path = (dir / ("kite_test_" + name)).string();
     std::ofstream(path) << content;
     return path;
 }

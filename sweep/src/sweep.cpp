@@ -172,8 +172,7 @@ std::string csv_quote(const std::string& s) {
     return out + "\"";
 }
 
-}  // namespace
-
+// The chains as [begin, end) ranges of point indices, in point order.
 std::vector<std::pair<std::size_t, std::size_t>> chain_ranges(std::size_t n, const Chains& c) {
     const std::size_t row = std::max<std::size_t>(c.row, 1), len = std::max<std::size_t>(c.chain, 1);
     std::vector<std::pair<std::size_t, std::size_t>> out;
@@ -181,6 +180,8 @@ std::vector<std::pair<std::size_t, std::size_t>> chain_ranges(std::size_t n, con
         for (std::size_t i = b; i < std::min(b + row, n); i += len) out.emplace_back(i, std::min({i + len, b + row, n}));
     return out;
 }
+
+}  // namespace
 
 void evaluate_all(const std::vector<Params>& points, Method method, int threads,
                   const std::function<void(std::size_t, const BatchItem&)>& on_done,
