@@ -554,7 +554,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
     // iterations then run at ode_rtol. Inexact Newton: the coarse phase only has to bring
     // z close, so its integration error does not reach the answer. The start-up transient
     // to the first minimum runs at ode_rtol, so that a failure there, or the march from
-    // that minimum, is exactly the converged method's.
+    // that minimum, is exactly what the converged method gives with the same integrator.
     bool coarse = In::kAdaptive && !use_warm && p.ode_rtol < kCoarseTol;
 
     if (use_warm) {
