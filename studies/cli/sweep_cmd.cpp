@@ -185,7 +185,9 @@ Command add_sweep(CLI::App& parent) {
         "The grid is {\"study\", \"points\": [{\"parameters\", \"status\", \"message\"?, \"metrics\"}], \"summary\"}, "
         "points in the\norder the axes define (first axis slowest), the same on any number of threads. Each "
         "finished point\nis appended to the checkpoint; the grid and CSV are written whole at the end and the "
-        "checkpoint is\nremoved. A failed point keeps its status and message and the sweep goes on.\n"
+        "checkpoint is\nremoved. A failed point keeps its status and message and the sweep goes on. With the study's\n"
+        "\"warm_start\" (default true) each point starts from the orbit of the one before it along the last axis,\n"
+        "in chains of up to 8 points fixed by the study.\n"
         "Exit status: 0 the grid was written (failed points included); 2 bad input (nothing is written);\n"
         "130 or 143 stopped by SIGINT or SIGTERM (the checkpoint is kept: finish with --resume); 1 internal error.");
     return {app, [o] { return run_sweep_command(*o); }};
