@@ -667,8 +667,11 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         // recomputed by finite differences at the new point, at most kRefreshes times.
         const bool stalled = norm(cn.z1 - (z + dz)) > 0.9 * norm(r) && refreshes < kRefreshes;
         // Good Broyden update in scaled coordinates: J_s += (dG_s - J_s dz_s) dz_s^T / |dz_s|^2.
-        // A step near the integrator's error level carries no information about J, only
-        // noise, so the update is skipped then.
+        // A step far below the integrator's error level carries no information about J,
+        // only noise, so the update is skipped then. Steps down to a tenth of the
+        // tolerance still teach it: with the fine phase's updates kept (they were skipped
+        // below ten times the tolerance), one bench point's fine iterations fall from 9 to
+        // 4, and the bench's right-hand sides by 4 %, with the same worst cp error.
         const Vec4 dzs = dz.cwiseQuotient(scale);
         if (stalled) {
             ++refreshes;
@@ -676,7 +679,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
                 if (use_warm) return cold(budget.total(in));
                 return march(iterations, "a finite-difference cycle failed: " + bad->message, true);
             }
-        } else if (dzs.cwiseAbs().maxCoeff() > 10.0 * (coarse ? kCoarseTol : p.ode_rtol)) {
+        } else if (dzs.cwiseAbs().maxCoeff() > 0.1 * (coarse ? kCoarseTol : p.ode_rtol)) {
         const Vec4 dPs = (cn.z1 - c.z1).cwiseQuotient(scale);
         Mat4 Js = scale.cwiseInverse().asDiagonal() * J * scale.asDiagonal();
         Js += (dPs - Js * dzs) * dzs.transpose() / dzs.squaredNorm();
