@@ -504,7 +504,12 @@ std::optional<Failure> return_map(const Model& m, In& in, Budget& budget, const 
 // Newton step |(I - J)^-1 (P(z) - z)|; the cycle from z is reported once that meets
 // orbit_rtol. If Newton fails (no convergence within orbit_max_iter, or a cycle that
 // leaves the section mode), the orbit is marched to as by the converged method.
-constexpr double kTrust = 1.0;
+// Trust region of the Newton step, in the scaled norm: its first radius, and its bounds.
+// A step that the radius shortened and that the map accepted at full length doubles it;
+// a plain cycle taken instead of a step halves it.
+constexpr double kTrustFirst = 0.25;
+constexpr double kTrustMin = 0.05;
+constexpr double kTrustMax = 1.0;
 // The orbit method's coarse phase: its integration tolerance, and the estimated distance
 // from the coarse orbit at which it hands over to ode_rtol.
 constexpr double kCoarseTol = 1e-4;
@@ -620,6 +625,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
 
     const int max_iter = static_cast<int>(p.orbit_max_iter);
     int iterations = 0, refreshes = 0;
+    double trust = kTrustFirst;
     double residual = kInf;
     Vec4 r = c.z1 - z;
     for (;;) {
@@ -643,24 +649,31 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
                          true);
         }
         ++iterations;
-        // A step that does not reduce the residual is halved (at most three times).
         Cycle cn{Vec4::Zero(), Sums{}, Recorder{&m, nullptr}};
-        // Far from the orbit the map is far from linear: a step is at most kTrust in the
+        // Far from the orbit the map is far from linear: a step is at most `trust` in the
         // scaled norm (each coordinate's own magnitude, or its unit).
-        Vec4 dz = residual > kTrust ? Vec4(step * (kTrust / residual)) : step;
+        const bool limited = residual > trust;
+        Vec4 dz = limited ? Vec4(step * (trust / residual)) : step;
+        // A step that does not reduce the residual is halved once. If the half does not
+        // either, the linear model is poor here, and the iteration takes a plain cycle
+        // instead, z <- P(z): what marching does, a contraction on a stable orbit, and a
+        // secant for the Jacobian like any other step. (Accepting the shortest of four
+        // halvings instead left Newton wandering on 800 of the 1170 designs of
+        // studies/optimize/design_v6.json, which then fell back to marching.)
         bool ok = false;
-        for (int k = 0; k < 4; ++k) {
+        for (int k = 0; k < 2 && !ok; ++k) {
             const auto bad = return_map(m, in, budget, z + dz, cn);
-            if (!bad && norm(cn.z1 - (z + dz)) < std::max(norm(r), 4.0 * p.orbit_rtol)) {
-                ok = true;
-                break;
-            }
-            if (!bad && k == 3) ok = true;  // accept the shortest step and let Broyden learn from it
-            dz *= 0.5;
+            ok = !bad && norm(cn.z1 - (z + dz)) < std::max(norm(r), 4.0 * p.orbit_rtol);
+            if (ok && k == 0 && limited) trust = std::min(2.0 * trust, kTrustMax);
+            if (!ok) dz *= 0.5;
         }
         if (!ok) {
-            if (use_warm) return cold(budget.total(in));
-            return march(iterations, "no Newton step on the return map stayed in the section mode", true);
+            trust = std::max(0.5 * trust, kTrustMin);
+            dz = c.z1 - z;
+            if (return_map(m, in, budget, z + dz, cn)) {
+                if (use_warm) return cold(budget.total(in));
+                return march(iterations, "no Newton step on the return map stayed in the section mode", true);
+            }
         }
         // Progress check: a residual that fell by less than half means the Jacobian has
         // gone stale (rank-one updates cannot follow a map that bends or kinks), so it is
@@ -691,7 +704,17 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
     }
 
     // Stability: the largest multiplier of the return map (its Jacobian's eigenvalues).
-    const double multiplier = Eigen::EigenSolver<Mat4>(J, false).eigenvalues().cwiseAbs().maxCoeff();
+    // Broyden's updates can leave a spurious eigenvalue in J (one bench point showed 1.15
+    // beside its true 0.74), so an orbit is called unstable only by a Jacobian computed
+    // afresh, by finite differences at the orbit.
+    double multiplier = Eigen::EigenSolver<Mat4>(J, false).eigenvalues().cwiseAbs().maxCoeff();
+    if (!(multiplier < 1.0)) {
+        if (auto bad = fd_jacobian(z, c)) {
+            if (use_warm) return cold(budget.total(in));
+            return march(iterations, "a finite-difference cycle at the orbit failed: " + bad->message, true);
+        }
+        multiplier = Eigen::EigenSolver<Mat4>(J, false).eigenvalues().cwiseAbs().maxCoeff();
+    }
     if (!(multiplier < 1.0)) {
         if (use_warm) return cold(budget.total(in));
         Result res;
