@@ -103,6 +103,44 @@ TEST_CASE("The orbit method agrees with the converged method on a dozen varied p
     }
 }
 
+TEST_CASE("Newton converges on designs near the optimum of design_v6, where the shifts are long") {
+    // Four of the designs that studies/optimize/design_v6.json evaluates near its
+    // optimum: the angle-of-attack shifts last a quarter of the cycle and start close to
+    // the arm's middle position. Newton's first steps there leave the region where the
+    // map is close to linear; with a fixed trust region of 1 and the shortest of four
+    // halvings accepted, it failed on 800 of that study's 1170 designs (these four
+    // included) and fell back to marching, at five to ten times the cost.
+    const std::vector<std::vector<const char*>> designs{
+        {"WLOAD=85.0548", "WCTR=281.365", "alpha_asc=41.9432", "alpha_dsc=-40.8079", "theta_asc=-4.4538",
+         "theta_dsc=4.02257", "tAOA=0.615371"},
+        {"WLOAD=116.317", "WCTR=256.6", "alpha_asc=42.1457", "alpha_dsc=-51.7204", "theta_asc=-5.96158",
+         "theta_dsc=1.20152", "tAOA=0.713674"},
+        {"WLOAD=118.677", "WCTR=236.177", "alpha_asc=41.2645", "alpha_dsc=-50.1049", "theta_asc=-9.23117",
+         "theta_dsc=2.85176", "tAOA=0.702554"},
+        {"WLOAD=38.9985", "WCTR=426.917", "alpha_asc=15.6512", "alpha_dsc=-59.0399", "theta_asc=-3.35591",
+         "theta_dsc=10.5946", "tAOA=0.400206"},
+    };
+    for (const auto& sets : designs) {
+        INFO(label(sets));
+        const Params p = from(sets);
+        std::vector<const char*> dopri = sets;
+        dopri.push_back("integrator=2");  // marching with the same integrator as the orbit method
+        const Result march = kite::simulate(from(dopri), Method::converged);
+        const Result orbit = kite::simulate(p, Method::orbit);
+        REQUIRE(march.status == Status::converged);
+        REQUIRE(orbit.status == Status::converged);
+        INFO("orbit message: " << orbit.message);
+        CHECK(orbit.message.empty());
+        CHECK(metric(orbit, "orbit_iterations") <= p.orbit_max_iter);
+        CHECK(metric(orbit, "orbit_multiplier") < 1.0);
+        for (const char* name : {"cp", "period_s", "flywheel_mean_radps"}) {
+            INFO(name << ": orbit " << metric(orbit, name) << ", converged " << metric(march, name));
+            CHECK(rel(metric(orbit, name), metric(march, name)) <= 1e-6);
+        }
+        CHECK(metric(orbit, "simulated_s") < 0.3 * metric(march, "simulated_s"));
+    }
+}
+
 TEST_CASE("The orbit method's multiplier matches the contraction seen by marching") {
     // Marching estimates the slowest multiplier from the ratio of successive section
     // distances; Newton's Jacobian gives it directly. About 0.87 for the baseline
