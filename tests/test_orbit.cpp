@@ -141,6 +141,29 @@ TEST_CASE("Newton converges on designs near the optimum of design_v6, where the 
     }
 }
 
+TEST_CASE("Extremes of the reported cycle are sampled inside the adaptive steps") {
+    // The optimum that design_v6 found when extremes were sampled only at the step ends
+    // (up to 0.1 s apart): it put the peak tension at 4999.7 N, inside the 5000 N limit,
+    // and the minimum at +0.05 N, while marching with RK4 (dt = 2 ms) sees 5006.7 N and
+    // -0.41 N. With three samples inside each step of the reported cycle the orbit
+    // method sees what marching sees.
+    const std::vector<const char*> sets{"WLOAD=120.605", "WCTR=243.466", "alpha_asc=41.6456",
+                                        "alpha_dsc=-58.2427", "theta_asc=-1.66157", "theta_dsc=0.344305",
+                                        "tAOA=0.768943"};
+    const Result orbit = kite::simulate(from(sets), Method::orbit);
+    const Result march = kite::simulate(from(sets), Method::converged);  // RK4, dt = 2 ms
+    REQUIRE(orbit.status == Status::converged);
+    REQUIRE(march.status == Status::converged);
+    CHECK(metric(march, "tension_max_N") > 5000.0);
+    CHECK(metric(orbit, "tension_max_N") == Approx(metric(march, "tension_max_N")).epsilon(2e-5));
+    CHECK(metric(orbit, "tension_min_N") == Approx(metric(march, "tension_min_N")).margin(0.1));
+    for (const char* name : {"arm_angle_max_deg", "arm_angle_min_deg", "alpha_eff_max_deg", "alpha_eff_min_deg",
+                             "kite_speed_max_mps", "relative_wind_max_mps", "lift_to_drag_max"}) {
+        INFO(name << ": orbit " << metric(orbit, name) << ", converged " << metric(march, name));
+        CHECK(metric(orbit, name) == Approx(metric(march, name)).epsilon(1e-4).margin(1e-3));
+    }
+}
+
 TEST_CASE("The orbit method's multiplier matches the contraction seen by marching") {
     // Marching estimates the slowest multiplier from the ratio of successive section
     // distances; Newton's Jacobian gives it directly. About 0.87 for the baseline

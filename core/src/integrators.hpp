@@ -82,11 +82,25 @@ public:
     long steps_taken = 0;
     const long max_steps;
 
+    // Interior samples of each step, for the extremes of a reported cycle (peak tension,
+    // arm angles, ...), which would otherwise be sampled only at the step ends: with the
+    // adaptive integrator those are up to 0.1 s apart, and a peak between two of them is
+    // cut off. `interior_samples` (at most kMaxInterior) is what the caller asks of each
+    // step; the last step leaves `n_interior` states on its dense output and their
+    // auxiliary quantities, evaluated in the mode the step ran in. RK4 leaves none: its
+    // fixed step (dt) is already short.
+    static constexpr int kMaxInterior = 3;
+    int interior_samples = 0;
+    int n_interior = 0;
+    std::array<State, kMaxInterior> interior_x{};
+    std::array<Aux, kMaxInterior> interior_a{};
+
     // The paper's initial state (MODEL.md section 5) from the parameters.
     void start_base() {
         const Params& p = m_.p;
         clock = Clock{};
         step_underflow = false;
+        n_interior = 0;
         x.setZero();
         x[TH] = p.theta0;
         x[OM] = p.omega0;
@@ -120,6 +134,7 @@ public:
     void set_section(double theta, double phi, double v2a, double omegaF, double ramp_elapsed, double ramp_from) {
         clock = Clock{};
         step_underflow = false;
+        n_interior = 0;
         x.setZero();
         x[TH] = theta;
         x[PHI] = phi;
@@ -398,6 +413,7 @@ public:
         std::array<double, N_EVENTS> g0{};
         const EventMask active = active_events(g0);
         const double s = t_ramp();
+        n_interior = 0;
         for (;;) {
             const double h_stop = t_stop - t();
             double h = clip_to_ramp_end(std::min({h_, kMaxStep, h_stop}));
@@ -444,19 +460,19 @@ public:
             else h_ = std::max(h_, h_new);
 
             const EventMask crossed = crossings(active, g0, x1, a1);
-            if (!crossed) return accept_plain(h, x1, a1);
+            if (!crossed) {
+                if (interior_samples > 0) {
+                    dense_coefficients(h, x1);
+                    sample_interior(h, h, s, mode);
+                }
+                return accept_plain(h, x1, a1);
+            }
 
-            // Dense output coefficients (DOPRI5's contd5).
-            r_[0] = x;
-            r_[1] = x1 - x;
-            r_[2] = h * k_[0] - r_[1];
-            r_[3] = r_[1] - h * k_[6] - r_[2];
-            r_[4] = h * (d1 * k_[0] + d3 * k_[2] + d4 * k_[3] + d5 * k_[4] + d6 * k_[5] + d7 * k_[6]);
+            dense_coefficients(h, x1);
             State f1 = k_[6];
-            const auto interpolate = [&](double tau, State& xc) {
-                const double th = tau / h, th1 = 1.0 - th;
-                xc = r_[0] + th * (r_[1] + th1 * (r_[2] + th * (r_[3] + th1 * r_[4])));
-            };
+            const auto interpolate = [&](double tau, State& xc) { dense(tau, h, xc); };
+            const Mode mode0 = mode;
+            const Clock t0 = clock;
             const EventMask fired = finish_with_events(
                 active, g0, h, x1, f1, a1, crossed,
                 [&](double tau, State& xc, State& fc) {
@@ -464,6 +480,8 @@ public:
                     return evaluate(m_, mode, s + tau, xc, fc);
                 },
                 interpolate);
+            // The step ran to the event, in the mode before it.
+            if (interior_samples > 0) sample_interior(clock.since(t0), h, s, mode0);
             restart();
             return fired;
         }
@@ -478,6 +496,32 @@ private:
     long steps_ = 0;
     std::array<State, 7> k_;
     std::array<State, 5> r_;
+
+    // Dense output coefficients of the step just taken (DOPRI5's contd5), and the
+    // interpolant at `tau` into the step of length h.
+    void dense_coefficients(double h, const State& x1) {
+        r_[0] = x;
+        r_[1] = x1 - x;
+        r_[2] = h * k_[0] - r_[1];
+        r_[3] = r_[1] - h * k_[6] - r_[2];
+        r_[4] = h * (d1 * k_[0] + d3 * k_[2] + d4 * k_[3] + d5 * k_[4] + d6 * k_[5] + d7 * k_[6]);
+    }
+    void dense(double tau, double h, State& out) const {
+        const double th = tau / h, th1 = 1.0 - th;
+        out = r_[0] + th * (r_[1] + th1 * (r_[2] + th * (r_[3] + th1 * r_[4])));
+    }
+    // interior_samples states evenly inside [0, h_end] of the step of length h that
+    // started at ramp time s in `md`.
+    void sample_interior(double h_end, double h, double s, const Mode& md) {
+        const int k = std::min(interior_samples, kMaxInterior);
+        State fc;
+        for (int j = 0; j < k; ++j) {
+            const double tau = h_end * (j + 1) / (k + 1);
+            dense(tau, h, interior_x[static_cast<std::size_t>(j)]);
+            interior_a[static_cast<std::size_t>(j)] = evaluate(m_, md, s + tau, interior_x[static_cast<std::size_t>(j)], fc);
+        }
+        n_interior = k;
+    }
 
     EventMask accept_plain(double h, const State& x1, const Aux& a1) {
         clock.advance(h);

@@ -149,11 +149,7 @@ struct Recorder {
     double Ft_max = -kInf, Ft_min = kInf, th_max = -kInf, th_min = kInf;
     double ld_max = -kInf, ld_min = kInf, ae_max = -kInf, ae_min = kInf, VK_max = 0.0, VR_max = 0.0;
 
-    void sample(const StepperBase& in) {
-        const Params& p = m->p;
-        const Aux& a = in.a;
-        const State& x = in.x;
-        const double VK = std::hypot(a.V1, a.V2);
+    void extremes(const State& x, const Aux& a) {
         const double ld = a.CL / a.CD;
         Ft_max = std::max(Ft_max, a.Ft);
         Ft_min = std::min(Ft_min, a.Ft);
@@ -163,9 +159,21 @@ struct Recorder {
         ld_min = std::min(ld_min, ld);
         ae_max = std::max(ae_max, a.alpha_eff);
         ae_min = std::min(ae_min, a.alpha_eff);
-        VK_max = std::max(VK_max, VK);
+        VK_max = std::max(VK_max, std::hypot(a.V1, a.V2));
         VR_max = std::max(VR_max, a.VR);
+    }
+
+    // The state after a step: its extremes, with those of the step's interior samples
+    // (if the stepper took any), and a trace row.
+    void sample(const StepperBase& in) {
+        const Params& p = m->p;
+        const Aux& a = in.a;
+        const State& x = in.x;
+        for (int i = 0; i < in.n_interior; ++i)
+            extremes(in.interior_x[static_cast<std::size_t>(i)], in.interior_a[static_cast<std::size_t>(i)]);
+        extremes(x, a);
         if (!trace) return;
+        const double VK = std::hypot(a.V1, a.V2);
         TraceRow r{};
         r.t = in.t();
         r.theta = x[TH];
@@ -433,7 +441,10 @@ Result run_converged(const Model& m, In& in, std::vector<TraceRow>* trace, bool 
     Recorder rec{&m, trace};
     rec.sample(in);
     const Clock t0 = in.clock;
-    if (auto bad = to_next_minimum(in, kInf, &rec)) return fail(*bad, budget.total(in));
+    in.interior_samples = StepperBase::kMaxInterior;
+    const auto bad_report = to_next_minimum(in, kInf, &rec);
+    in.interior_samples = 0;
+    if (bad_report) return fail(*bad_report, budget.total(in));
     Sums sums;
     sums.add(in.clock.since(t0), in.x);
     Result r;
@@ -457,12 +468,14 @@ Result run_paper(const Model& m, In& in, std::vector<TraceRow>* trace) {
     Recorder rec{&m, trace};
     rec.sample(in);
     Sums sums;
+    in.interior_samples = StepperBase::kMaxInterior;
     for (int k = 0; k < static_cast<int>(p.paper_cycles); ++k) {
         const Clock t0 = in.clock;
         if (auto bad = to_next_minimum(in, p.t_max, &rec)) return fail(*bad, in.t());
         sums.add(in.clock.since(t0), in.x);
         reset_integrals(in.x);
     }
+    in.interior_samples = 0;
     Result r;
     r.status = Status::completed;
     r.metrics = cycle_metrics(m, sums, rec, in.t());
@@ -477,18 +490,24 @@ struct Cycle {
     Vec4 z1 = Vec4::Zero();
     Sums sums;
     Recorder rec;
+    bool interior = false;  // its extremes include the steps' interior samples
 };
 
 template <class In>
-std::optional<Failure> return_map(const Model& m, In& in, Budget& budget, const Vec4& z, Cycle& c) {
+std::optional<Failure> return_map(const Model& m, In& in, Budget& budget, const Vec4& z, Cycle& c,
+                                  bool interior = false) {
     budget.spent += in.t();
     place(in, z);
     in.restart_at_section();
     if (auto bad = check_state(in)) return bad;
     c.sums = Sums{};
     c.rec = Recorder{&m, c.rec.trace};
+    c.interior = interior;
     c.rec.sample(in);
-    if (auto bad = to_next_minimum(in, budget.limit(m.p), &c.rec)) return bad;
+    in.interior_samples = interior ? StepperBase::kMaxInterior : 0;
+    const auto bad = to_next_minimum(in, budget.limit(m.p), &c.rec);
+    in.interior_samples = 0;
+    if (bad) return bad;
     if (!in.in_section_mode())
         return Failure{Status::not_converged, "the orbit reached its next arm minimum in another mode"};
     c.z1 = section_of(in);
@@ -515,6 +534,9 @@ constexpr double kTrustMax = 1.0;
 constexpr double kCoarseTol = 1e-4;
 constexpr double kCoarseSwitch = 1e-5;
 constexpr int kRefreshes = 3;
+// A Newton step from an estimated distance below this many orbit_rtol is expected to
+// give the reported cycle.
+constexpr double kInteriorResidual = 100.0;
 constexpr int kWarmupCycles = 1;
 
 template <class In>
@@ -660,9 +682,12 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         // secant for the Jacobian like any other step. (Accepting the shortest of four
         // halvings instead left Newton wandering on 800 of the 1170 designs of
         // studies/optimize/design_v6.json, which then fell back to marching.)
+        // Near the orbit the next cycle is likely the one reported: it samples the
+        // steps' interiors for the extremes (a cycle reported without them is run again).
+        const bool likely_last = !coarse && residual <= kInteriorResidual * p.orbit_rtol;
         bool ok = false;
         for (int k = 0; k < 2 && !ok; ++k) {
-            const auto bad = return_map(m, in, budget, z + dz, cn);
+            const auto bad = return_map(m, in, budget, z + dz, cn, likely_last);
             ok = !bad && norm(cn.z1 - (z + dz)) < std::max(norm(r), 4.0 * p.orbit_rtol);
             if (ok && k == 0 && limited) trust = std::min(2.0 * trust, kTrustMax);
             if (!ok) dz *= 0.5;
@@ -670,7 +695,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         if (!ok) {
             trust = std::max(0.5 * trust, kTrustMin);
             dz = c.z1 - z;
-            if (return_map(m, in, budget, z + dz, cn)) {
+            if (return_map(m, in, budget, z + dz, cn, likely_last)) {
                 if (use_warm) return cold(budget.total(in));
                 return march(iterations, "no Newton step on the return map stayed in the section mode", true);
             }
@@ -727,9 +752,9 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         res.metrics.set("orbit_multiplier", multiplier);
         return res;
     }
-    if (trace) {  // the reported cycle again, recorded (return_map is deterministic)
+    if (trace || !c.interior) {  // the reported cycle again (return_map is deterministic), recorded
         c.rec = Recorder{&m, trace};
-        if (auto bad = return_map(m, in, budget, z, c)) return fail(*bad, budget.total(in));
+        if (auto bad = return_map(m, in, budget, z, c, true)) return fail(*bad, budget.total(in));
     }
     Result res;
     res.status = Status::converged;
