@@ -122,7 +122,7 @@ reproduce: check-python build
 # The design optimisations (studies/optimize, README "Optimisation") into results/optimize/:
 # (a) the best load at the baseline, (b) load, counterweight and the angle-of-attack schedule
 # at V0 = 6 m/s with a tether that never pushes, (c) the optimal power curve, V0 = 4-10 m/s,
-# also as a result grid (JSON and CSV) for the plots. About two minutes on two cores.
+# also as a result grid (JSON and CSV) for the plots. About 6 s on two cores (orbit method).
 OPT_RESULTS ?= results/optimize
 .PHONY: reproduce-optimize
 reproduce: reproduce-optimize
