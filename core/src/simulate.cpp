@@ -525,7 +525,11 @@ std::optional<Failure> return_map(const Model& m, In& in, Budget& budget, const 
 // leaves the section mode), the orbit is marched to as by the converged method.
 // Trust region of the Newton step, in the scaled norm: its first radius, and its bounds.
 // A step that the radius shortened and that the map accepted at full length doubles it;
-// a plain cycle taken instead of a step halves it.
+// a plain cycle taken instead of a step halves it. (With a fixed radius of 1, and the
+// shortest of four halvings accepted when none reduced the residual, Newton wandered on
+// 800 of the 1170 designs that studies/optimize/design_v6.json evaluates and fell back
+// to marching; with this step control on 48. Plain cycles with a fixed radius of 1 left
+// 177, a fixed radius of 0.25 without plain cycles 796.)
 constexpr double kTrustFirst = 0.25;
 constexpr double kTrustMin = 0.05;
 constexpr double kTrustMax = 1.0;
@@ -676,15 +680,13 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         // scaled norm (each coordinate's own magnitude, or its unit).
         const bool limited = residual > trust;
         Vec4 dz = limited ? Vec4(step * (trust / residual)) : step;
-        // A step that does not reduce the residual is halved once. If the half does not
-        // either, the linear model is poor here, and the iteration takes a plain cycle
-        // instead, z <- P(z): what marching does, a contraction on a stable orbit, and a
-        // secant for the Jacobian like any other step. (Accepting the shortest of four
-        // halvings instead left Newton wandering on 800 of the 1170 designs of
-        // studies/optimize/design_v6.json, which then fell back to marching.)
         // Near the orbit the next cycle is likely the one reported: it samples the
         // steps' interiors for the extremes (a cycle reported without them is run again).
         const bool likely_last = !coarse && residual <= kInteriorResidual * p.orbit_rtol;
+        // A step that does not reduce the residual is halved once. If the half does not
+        // either, the linear model is poor here, and the iteration takes a plain cycle
+        // instead, z <- P(z): what marching does, a contraction on a stable orbit, and a
+        // secant for the Jacobian like any other step.
         bool ok = false;
         for (int k = 0; k < 2 && !ok; ++k) {
             const auto bad = return_map(m, in, budget, z + dz, cn, likely_last);
