@@ -303,6 +303,22 @@ TEST_CASE("An unstable orbit is reported as unstable_orbit, with its multiplier"
     CHECK(kite::simulate(q, Method::converged).status == Status::not_converged);
 }
 
+TEST_CASE("An unstable verdict of Broyden's Jacobian is checked by finite differences") {
+    // The first point of kite bench's draw (seed 2010), rounded: the Jacobian that
+    // Newton's Broyden updates leave behind has a spurious eigenvalue of 1.92 beside the
+    // true 0.74, and taken at its word it reported the stable orbit as unstable_orbit.
+    const std::vector<const char*> sets{"V0=5.29605", "WLOAD=128.042", "AK=20.7622", "WK=45.6768",
+                                        "WCTR=253.309", "alpha_L0=-4.51179", "AR=4.89799"};
+    const Result orbit = kite::simulate(from(sets), Method::orbit);
+    const Result march = kite::simulate(from(sets), Method::converged);
+    REQUIRE(march.status == Status::converged);
+    REQUIRE(orbit.status == Status::converged);
+    CHECK(orbit.message.empty());
+    CHECK(metric(orbit, "orbit_multiplier") == Approx(0.74).margin(0.02));
+    CHECK(metric(orbit, "orbit_multiplier") == Approx(metric(march, "orbit_multiplier")).margin(0.03));
+    CHECK(rel(metric(orbit, "cp"), metric(march, "cp")) <= 1e-6);
+}
+
 TEST_CASE("An orbit that does not exist is reported as such, never as converged") {
     struct Case {
         std::vector<const char*> sets;
