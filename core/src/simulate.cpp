@@ -731,7 +731,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
     }
 
     // Stability: the largest multiplier of the return map (its Jacobian's eigenvalues).
-    // Broyden's updates can leave a spurious eigenvalue in J (one bench point showed 1.15
+    // Broyden's updates can leave a spurious eigenvalue in J (one bench point showed 1.92
     // beside its true 0.74), so an orbit is called unstable only by a Jacobian computed
     // afresh, by finite differences at the orbit.
     double multiplier = Eigen::EigenSolver<Mat4>(J, false).eigenvalues().cwiseAbs().maxCoeff();
