@@ -141,6 +141,40 @@ TEST_CASE("Newton converges on designs near the optimum of design_v6, where the 
     }
 }
 
+TEST_CASE("Newton converges on designs whose first arm minimum is far from the orbit") {
+    // Two designs of studies/optimize/design_v6.json's global search. From rest, the
+    // flywheel reaches its first arm minimum at about half its orbit speed, and the
+    // estimated distance of that first section state from the orbit is 1.8 and 9 times
+    // its own magnitude. The trust region lets Newton cover that in steps of at most
+    // the state's magnitude: it converges in 24 and 29 iterations, and with
+    // orbit_max_iter = 20 (the earlier default) it fell back to marching.
+    const std::vector<std::vector<const char*>> designs{
+        {"WLOAD=33.7079", "WCTR=353.898", "alpha_asc=30.7584", "alpha_dsc=-49.4673", "theta_asc=-42.5449",
+         "theta_dsc=10.7844", "tAOA=0.113077"},
+        {"WLOAD=20", "WCTR=131.878", "alpha_asc=43.7162", "alpha_dsc=-26.3461", "theta_asc=-14.162",
+         "theta_dsc=0", "tAOA=0.376539"},
+    };
+    for (const auto& sets : designs) {
+        INFO(label(sets));
+        const Params p = from(sets);
+        std::vector<const char*> dopri = sets;
+        dopri.push_back("integrator=2");
+        const Result march = kite::simulate(from(dopri), Method::converged);
+        const Result orbit = kite::simulate(p, Method::orbit);
+        REQUIRE(march.status == Status::converged);
+        REQUIRE(orbit.status == Status::converged);
+        INFO("orbit message: " << orbit.message);
+        CHECK(orbit.message.empty());
+        CHECK(metric(orbit, "orbit_iterations") <= p.orbit_max_iter);
+        CHECK(metric(orbit, "orbit_multiplier") < 1.0);
+        for (const char* name : {"cp", "period_s", "flywheel_mean_radps"}) {
+            INFO(name << ": orbit " << metric(orbit, name) << ", converged " << metric(march, name));
+            CHECK(rel(metric(orbit, name), metric(march, name)) <= 1e-6);
+        }
+        CHECK(metric(orbit, "simulated_s") < metric(march, "simulated_s"));
+    }
+}
+
 TEST_CASE("Extremes of the reported cycle are sampled inside the adaptive steps") {
     // The optimum that design_v6 found when extremes were sampled only at the step ends
     // (up to 0.1 s apart): it put the peak tension at 4999.7 N, inside the 5000 N limit,

@@ -702,10 +702,15 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
                 return march(iterations, "no Newton step on the return map stayed in the section mode", true);
             }
         }
-        // Progress check: a residual that fell by less than half means the Jacobian has
-        // gone stale (rank-one updates cannot follow a map that bends or kinks), so it is
-        // recomputed by finite differences at the new point, at most kRefreshes times.
-        const bool stalled = norm(cn.z1 - (z + dz)) > 0.9 * norm(r) && refreshes < kRefreshes;
+        // Progress check: a residual that fell by less than a tenth of what the linear
+        // model promised for the step taken means the Jacobian has gone stale (rank-one
+        // updates cannot follow a map that bends or kinks), so it is recomputed by finite
+        // differences at the new point, at most kRefreshes times. A Newton step cut to a
+        // fraction theta of its length promises a fall to (1 - theta) |r|; a full step or
+        // a plain cycle, a fall to zero. (Measured against a full step's promise, every
+        // short step far from the orbit counted as stalled and cost a fresh Jacobian.)
+        const double theta = ok ? std::min(1.0, norm(dz) / residual) : 1.0;
+        const bool stalled = norm(cn.z1 - (z + dz)) > (1.0 - 0.1 * theta) * norm(r) && refreshes < kRefreshes;
         // Good Broyden update in scaled coordinates: J_s += (dG_s - J_s dz_s) dz_s^T / |dz_s|^2.
         // A step far below the integrator's error level carries no information about J,
         // only noise, so the update is skipped then. Steps down to a tenth of the

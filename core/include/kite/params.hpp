@@ -77,7 +77,7 @@ struct Params {
     double integrator = 0;          // 0: the method's own, 1: rk4, 2: dopri5 (IntegratorKind)
     double ode_rtol = 1e-6;         // dopri5: relative error tolerance per step
     double ode_atol = 1e-6;         // dopri5: absolute error tolerance per step (rad, rad/s, m/s)
-    double orbit_max_iter = 20;     // orbit method: Newton iterations before falling back to marching
+    double orbit_max_iter = 40;     // orbit method: Newton iterations before falling back to marching
     double max_steps = 2e6;         // integration steps allowed per evaluation
 
     // True while IAD follows Eq. 14; setting IAD through the registry clears it.
