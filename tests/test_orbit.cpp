@@ -175,6 +175,43 @@ TEST_CASE("Newton converges on designs whose first arm minimum is far from the o
     }
 }
 
+TEST_CASE("A load the arm cannot lift at once holds it at its lowest point until the kite's pull can") {
+    // WLOAD = 200 N: in the idle phase the flywheel stops and is held; at the arm's
+    // minimum the clutch catches it (n omega = omegaF = 0), but the arm's moment M is
+    // below n WLOAD RF, so the held flywheel, which never turns backwards, holds the arm
+    // at rest through the clutch until M has grown to n WLOAD RF. Without that hold the
+    // clutch let go and caught again at the same instant; both methods then misread the
+    // arm as at rest (no_oscillation), or the orbit method rose with the flywheel standing.
+    const Params p = from({"WLOAD=200"});
+    std::vector<kite::TraceRow> trace;
+    const Result march = kite::simulate(p, Method::converged, &trace);
+    const Result orbit = kite::simulate(p, Method::orbit);
+    REQUIRE(march.status == Status::converged);
+    REQUIRE(orbit.status == Status::converged);
+    INFO("orbit message: " << orbit.message);
+    CHECK(orbit.message.empty());
+    for (const char* name : {"cp", "period_s", "flywheel_mean_radps", "engaged_s"}) {
+        INFO(name << ": orbit " << metric(orbit, name) << ", converged " << metric(march, name));
+        CHECK(rel(metric(orbit, name), metric(march, name)) <= 1e-6);
+    }
+    CHECK(rel(metric(march, "tether_power_W"), metric(march, "power_W")) <= 1e-6);
+    // The reported cycle starts with the hold: engaged, arm and flywheel at rest, the
+    // arm angle fixed, while the tension builds up (13 ms, from 1540 to 1920 N).
+    REQUIRE(trace.size() > 10);
+    std::size_t k = 0;
+    while (k < trace.size() && trace[k].omega == 0.0 && trace[k].omegaF == 0.0 && trace[k].engaged) ++k;
+    REQUIRE(k > 1);
+    const double held_s = trace[k - 1].t - trace.front().t;
+    INFO("held for " << held_s << " s");
+    CHECK(held_s > 0.005);
+    CHECK(trace[k - 1].theta == trace.front().theta);
+    CHECK(trace[k - 1].Ft > trace.front().Ft);
+    // Then arm and flywheel move off together.
+    CHECK(trace[k].engaged);
+    CHECK(trace[k].omega > 0.0);
+    CHECK(trace[k + 20].omegaF == Approx(kite::gear_ratio(p) * trace[k + 20].omega));
+}
+
 TEST_CASE("Extremes of the reported cycle are sampled inside the adaptive steps") {
     // The optimum that design_v6 found when extremes were sampled only at the step ends
     // (up to 0.1 s apart): it put the peak tension at 4999.7 N, inside the 5000 N limit,
@@ -359,8 +396,8 @@ TEST_CASE("An orbit that does not exist is reported as such, never as converged"
         Status expected;
     };
     const Case cases[] = {
-        {{"WCTR=0"}, Status::no_oscillation},           // the arm comes to rest up: an equilibrium
-        {{"WLOAD=200"}, Status::no_oscillation},        // the load stalls the arm
+        {{"WCTR=0"}, Status::kite_out_of_range},        // the arm stays up, the depowered kite sinks
+        {{"WLOAD=1000"}, Status::no_oscillation},       // the load holds the arm at its lowest point
         {{"WK=5000"}, Status::arm_out_of_range},        // too heavy to fly
         {{"t_max=12"}, Status::not_converged},          // not even one Newton iteration fits
         {{"orbit_max_iter=1", "t_max=40"}, Status::not_converged},  // Newton gives up, marching runs out of time

@@ -126,10 +126,18 @@ TEST_CASE("Runtime failures get a status, a message and no cycle metrics") {
         CHECK(r.status == Status::kite_out_of_range);
         CHECK_THAT(r.message, Catch::Contains("ground"));
     }
-    SECTION("no counterweight: the arm comes to rest up") {
+    SECTION("no counterweight: the arm stays up and the depowered kite sinks") {
+        // Without the counterweight the arm stops high, above theta_dsc, held by the
+        // clutch on the stopped flywheel; it never falls back through theta_asc, so the
+        // kite keeps its descent angle of attack and sinks to the ground.
         const Result r = kite::simulate(with({"WCTR=0"}), Method::converged);
+        CHECK(r.status == Status::kite_out_of_range);
+        CHECK_THAT(r.message, Catch::Contains("ground"));
+    }
+    SECTION("a load the kite can never lift: the arm is held at its lowest point") {
+        const Result r = kite::simulate(with({"WLOAD=1000"}), Method::converged);
         CHECK(r.status == Status::no_oscillation);
-        CHECK_THAT(r.message, Catch::Contains("rest"));
+        CHECK_THAT(r.message, Catch::Contains("held") && Catch::Contains("lift the load"));
     }
     SECTION("too little time to converge") {
         const Result r = kite::simulate(with({"t_max=40"}), Method::converged);

@@ -22,6 +22,7 @@ enum EventId : int {
     EV_ENGAGE,         // n omega rises to omegaF: gear G catches up with G2 (Eq. 1)
     EV_DISENGAGE,      // the clutch force FC falls below zero
     EV_FLYWHEEL_STOP,  // omegaF falls to zero: the flywheel is held, never turns backwards
+    EV_RELEASE,        // the arm held at rest through the clutch: M rises to n WLOAD RF
     EV_AOA_DESCENT,    // theta rises through theta_dsc while ascent is the target (time 3)
     EV_AOA_ASCENT,     // theta falls through theta_asc while descent is the target (time 6)
     EV_ARM_MIN,        // omega crosses zero upward: time 1, a cycle starts
@@ -36,21 +37,23 @@ inline bool event_active(EventId e, const Mode& mode) {
         case EV_ENGAGE: return !mode.engaged;
         case EV_DISENGAGE: return mode.engaged;
         case EV_FLYWHEEL_STOP: return !mode.flywheel_held;
+        case EV_RELEASE: return mode.arm_held();
         case EV_AOA_DESCENT: return !mode.descent_target;
         case EV_AOA_ASCENT: return mode.descent_target;
         default: return true;
     }
 }
 
-// Whether an event function reads the auxiliary quantities (only the clutch force does);
-// the others are functions of the state alone.
-inline bool event_needs_aux(EventId e) { return e == EV_DISENGAGE; }
+// Whether an event function reads the auxiliary quantities (the clutch force and the arm's
+// moment do); the others are functions of the state alone.
+inline bool event_needs_aux(EventId e) { return e == EV_DISENGAGE || e == EV_RELEASE; }
 
 inline double event_value(EventId e, const Model& m, const State& x, const Aux& a) {
     switch (e) {
         case EV_ENGAGE: return m.n * x[OM] - x[OMF];
         case EV_DISENGAGE: return -a.FC;
         case EV_FLYWHEEL_STOP: return -x[OMF];
+        case EV_RELEASE: return a.M - m.n * m.load_torque;
         case EV_AOA_DESCENT: return x[TH] - m.p.theta_dsc;
         case EV_AOA_ASCENT: return m.p.theta_asc - x[TH];
         case EV_ARM_MIN: return x[OM];
@@ -114,15 +117,14 @@ public:
         // together, so the clutch starts engaged (the paper's start: both at rest).
         mode.engaged = m_.n * p.omega0 >= p.omegaF0;
         mode.flywheel_held = !mode.engaged && p.omegaF0 <= 0.0;
+        if (mode.engaged && p.omegaF0 <= 0.0) {  // arm and flywheel at rest together
+            settle_at_rest();
+            return;
+        }
         refresh();
         if (mode.engaged && a.FC < 0.0) {  // the clutch cannot pull: it starts free
             mode.engaged = false;
             mode.flywheel_held = x[OMF] <= 0.0;
-            refresh();
-        }
-        if (mode.engaged && x[OMF] <= 0.0 && f[OM] < 0.0) {  // at rest and about to turn backwards
-            mode.engaged = false;
-            mode.flywheel_held = true;
             refresh();
         }
     }
@@ -145,13 +147,38 @@ public:
         // gear G at the minimum itself, where n omega = 0 = omegaF: the clutch engages
         // there, as at the paper's start. Otherwise the clutch is free.
         mode.engaged = omegaF <= 0.0;
-        if (mode.engaged) x[OMF] = 0.0;
         mode.flywheel_held = false;
         mode.descent_target = false;
         mode.ramp_to = m_.p.alpha_asc;
         const bool shifting = ramp_elapsed < m_.p.tAOA;
         mode.ramp_from = shifting ? ramp_from : mode.ramp_to;
         mode.ramp_start.hi = shifting ? -ramp_elapsed : 0.0;
+        if (mode.engaged) settle_at_rest();
+        else refresh();
+    }
+
+    // The clutch engaged on a flywheel at rest (n omega = omegaF = 0; at the start, at an
+    // arm minimum that catches a held flywheel, or a flywheel that stops while engaged).
+    // If the arm's moment M can lift the load (M >= n WLOAD RF), arm and flywheel move
+    // off together. If it cannot but presses the arm forward (0 < M), the held flywheel,
+    // which never turns backwards, holds the arm at rest through the clutch until M rises
+    // to n WLOAD RF (EV_RELEASE) or falls to 0 (EV_DISENGAGE: the arm swings back free).
+    // If M <= 0, the arm swings back free at once. (Without the hold, the clutch would
+    // let go and catch again at the same instant, and the arm rose idle with the
+    // flywheel standing.)
+    void settle_at_rest() {
+        x[OM] = 0.0;
+        x[OMF] = 0.0;
+        mode.engaged = true;
+        mode.flywheel_held = true;
+        refresh();
+        if (a.M >= m_.n * m_.load_torque) {
+            mode.flywheel_held = false;
+        } else if (a.M <= 0.0) {
+            mode.engaged = false;
+        } else {
+            return;  // held at rest: a is current
+        }
         refresh();
     }
 
@@ -285,16 +312,21 @@ protected:
         return fired;
     }
 
-    // The only place the mode changes (Table 1).
+    // The only place the mode changes (Table 1), with settle_at_rest() for a clutch that
+    // engages on a flywheel at rest.
     void apply_events(EventMask fired) {
         const Params& p = m_.p;
+        bool at_rest = false;
         if (fired & bit(EV_FLYWHEEL_STOP)) {
             x[OMF] = 0.0;
+            at_rest = mode.engaged;  // the arm, geared to it, stops with it
             mode.flywheel_held = true;
             mode.engaged = false;
         }
         if (fired & bit(EV_DISENGAGE)) mode.engaged = false;
+        if (fired & bit(EV_RELEASE)) mode.flywheel_held = false;  // M lifts the load: both move off
         if (fired & bit(EV_ENGAGE)) {
+            at_rest = mode.flywheel_held;  // gear G catches the held flywheel: n omega = 0
             mode.engaged = true;
             mode.flywheel_held = false;
             x[OMF] = m_.n * x[OM];  // equal to rounding at the located instant: no jump
@@ -306,6 +338,7 @@ protected:
             mode.ramp_start = clock;
             mode.descent_target = to_descent;
         }
+        if (at_rest) settle_at_rest();
     }
 };
 

@@ -241,9 +241,16 @@ std::optional<Failure> to_next_minimum(In& in, double t_limit, Recorder* rec) {
     for (;;) {
         if (in.t() >= t_limit)
             return Failure{Status::not_converged, "the time limit t_max was reached"};
-        if (in.t() - t_enter > kNoOscillationSeconds)
+        if (in.t() - t_enter > kNoOscillationSeconds) {
+            if (in.mode.arm_held())
+                return Failure{Status::no_oscillation,
+                               "the arm reached no new minimum within " + fmt(kNoOscillationSeconds) +
+                                   " s and is held at " + fmt(in.x[TH] / deg) +
+                                   " deg: the kite's pull does not lift the load through the clutch (t = " +
+                                   fmt(in.t()) + " s)"};
             return Failure{Status::no_oscillation, "the arm reached no new minimum within " +
                                                        fmt(kNoOscillationSeconds) + " s (t = " + fmt(in.t()) + " s)"};
+        }
         const EventMask fired = in.step(t_limit);
         if (auto bad = check_state(in)) return bad;
         if (++in.steps_taken > in.max_steps)

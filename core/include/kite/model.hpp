@@ -54,7 +54,12 @@ struct Clock {
 // Discrete mode: the sprag clutch and the angle-of-attack schedule (Table 1).
 struct Mode {
     bool engaged = true;         // power configuration: omegaF = n omega
-    bool flywheel_held = false;  // idle flywheel stopped at omegaF = 0 (it never turns backwards)
+    // The flywheel stopped at omegaF = 0 and held there (it never turns backwards). With
+    // `engaged`, it holds the arm at rest too (omega = 0), through the clutch: the arm's
+    // moment M presses it forward but cannot lift the load, 0 < M < n WLOAD RF.
+    bool flywheel_held = false;
+    // Whether the arm is held at rest by the clutch on the held flywheel.
+    bool arm_held() const { return engaged && flywheel_held; }
     bool descent_target = false; // schedule target: alpha_dsc (true) or alpha_asc (false)
     Clock ramp_start;            // when the current linear shift started
     double ramp_from = 0.0;      // alpha at ramp_start, rad
@@ -174,7 +179,13 @@ inline Aux evaluate(const Model& m, const Mode& mode, double t_ramp, const State
     a.PK = a.Ft * a.VA * s_pt;
 
     double dom, domf;
-    if (mode.engaged) {
+    if (mode.arm_held()) {
+        // Arm and flywheel at rest; the chain carries the arm's moment (IAD domega/dt =
+        // M - FC RC = 0), and the flywheel's hold takes the rest.
+        dom = 0.0;
+        domf = 0.0;
+        a.FC = a.M / p.RC;
+    } else if (mode.engaged) {
         // Eqs. 10-13 with FC eliminated: (IAD + n^2 IF) domega/dt = M - n WLOAD RF.
         dom = (a.M - m.n * m.load_torque) * m.inv_I_eng;
         domf = m.n * dom;
