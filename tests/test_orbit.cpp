@@ -104,7 +104,7 @@ TEST_CASE("The orbit method agrees with the converged method on a dozen varied p
 }
 
 TEST_CASE("Newton converges on designs near the optimum of design_v6, where the shifts are long") {
-    // Four of the designs that studies/optimize/design_v6.json evaluates near its
+    // Four of the designs that a run of studies/optimize/design_v6.json evaluated near its
     // optimum: the angle-of-attack shifts last a quarter of the cycle and start close to
     // the arm's middle position. Newton's first steps there leave the region where the
     // map is close to linear; with a fixed trust region of 1 and the shortest of four
@@ -142,7 +142,7 @@ TEST_CASE("Newton converges on designs near the optimum of design_v6, where the 
 }
 
 TEST_CASE("Newton converges on designs whose first arm minimum is far from the orbit") {
-    // Two designs of studies/optimize/design_v6.json's global search. From rest, the
+    // Two designs of a run of studies/optimize/design_v6.json's global search. From rest, the
     // flywheel reaches its first arm minimum at about half its orbit speed, and the
     // estimated distance of that first section state from the orbit is 1.8 and 9 times
     // its own magnitude. The trust region lets Newton cover that in steps of at most

@@ -534,8 +534,9 @@ std::optional<Failure> return_map(const Model& m, In& in, Budget& budget, const 
 // A step that the radius shortened and that the map accepted at full length doubles it;
 // a plain cycle taken instead of a step halves it. (With a fixed radius of 1, and the
 // shortest of four halvings accepted when none reduced the residual, Newton wandered on
-// 800 of the 1170 designs that studies/optimize/design_v6.json evaluates and fell back
-// to marching; with this step control on 48. Plain cycles with a fixed radius of 1 left
+// 800 of the 1170 designs that an earlier run of studies/optimize/design_v6.json
+// evaluated and fell back to marching; with this step control on 48 (at 20 iterations;
+// 28 at orbit_max_iter = 40, the default). Plain cycles with a fixed radius of 1 left
 // 177, a fixed radius of 0.25 without plain cycles 796.)
 constexpr double kTrustFirst = 0.25;
 constexpr double kTrustMin = 0.05;
