@@ -23,8 +23,10 @@ namespace {
 using Json = nlohmann::ordered_json;
 
 constexpr const char* kCheckpointTag = "kitepower sweep checkpoint";
-// Version 2: warm-start chains, and the orbit seeds they need in the lines.
-constexpr int kCheckpointVersion = 2;
+// Version 2: warm-start chains, and the orbit seeds they need in the lines. Version 3:
+// the model holds the arm at rest on a held flywheel (heavy loads now converge), so the
+// points of an older checkpoint would not match the ones this version evaluates.
+constexpr int kCheckpointVersion = 3;
 
 BatchItem evaluate_one(const Params& p, Method method, const OrbitSeed* warm, bool want_seed) {
     BatchItem item;
