@@ -69,6 +69,31 @@ std::string label(const std::vector<const char*>& sets) {
     return s.empty() ? "baseline" : s;
 }
 
+// Newton converges on each design (no fallback to marching) and agrees with marching by
+// the same integrator to 1e-6 in cp, period and flywheel speed, in less than `sim_ratio`
+// of the march's simulated time.
+void check_newton_converges(const std::vector<std::vector<const char*>>& designs, double sim_ratio) {
+    for (const auto& sets : designs) {
+        INFO(label(sets));
+        const Params p = from(sets);
+        std::vector<const char*> dopri = sets;
+        dopri.push_back("integrator=2");  // marching with the same integrator as the orbit method
+        const Result march = kite::simulate(from(dopri), Method::converged);
+        const Result orbit = kite::simulate(p, Method::orbit);
+        REQUIRE(march.status == Status::converged);
+        REQUIRE(orbit.status == Status::converged);
+        INFO("orbit message: " << orbit.message);
+        CHECK(orbit.message.empty());
+        CHECK(metric(orbit, "orbit_iterations") <= p.orbit_max_iter);
+        CHECK(metric(orbit, "orbit_multiplier") < 1.0);
+        for (const char* name : {"cp", "period_s", "flywheel_mean_radps"}) {
+            INFO(name << ": orbit " << metric(orbit, name) << ", converged " << metric(march, name));
+            CHECK(rel(metric(orbit, name), metric(march, name)) <= 1e-6);
+        }
+        CHECK(metric(orbit, "simulated_s") < sim_ratio * metric(march, "simulated_s"));
+    }
+}
+
 }  // namespace
 
 TEST_CASE("The orbit method agrees with the converged method on a dozen varied points") {
@@ -120,25 +145,7 @@ TEST_CASE("Newton converges on designs near the optimum of design_v6, where the 
         {"WLOAD=38.9985", "WCTR=426.917", "alpha_asc=15.6512", "alpha_dsc=-59.0399", "theta_asc=-3.35591",
          "theta_dsc=10.5946", "tAOA=0.400206"},
     };
-    for (const auto& sets : designs) {
-        INFO(label(sets));
-        const Params p = from(sets);
-        std::vector<const char*> dopri = sets;
-        dopri.push_back("integrator=2");  // marching with the same integrator as the orbit method
-        const Result march = kite::simulate(from(dopri), Method::converged);
-        const Result orbit = kite::simulate(p, Method::orbit);
-        REQUIRE(march.status == Status::converged);
-        REQUIRE(orbit.status == Status::converged);
-        INFO("orbit message: " << orbit.message);
-        CHECK(orbit.message.empty());
-        CHECK(metric(orbit, "orbit_iterations") <= p.orbit_max_iter);
-        CHECK(metric(orbit, "orbit_multiplier") < 1.0);
-        for (const char* name : {"cp", "period_s", "flywheel_mean_radps"}) {
-            INFO(name << ": orbit " << metric(orbit, name) << ", converged " << metric(march, name));
-            CHECK(rel(metric(orbit, name), metric(march, name)) <= 1e-6);
-        }
-        CHECK(metric(orbit, "simulated_s") < 0.3 * metric(march, "simulated_s"));
-    }
+    check_newton_converges(designs, 0.3);
 }
 
 TEST_CASE("Newton converges on designs whose first arm minimum is far from the orbit") {
@@ -154,25 +161,7 @@ TEST_CASE("Newton converges on designs whose first arm minimum is far from the o
         {"WLOAD=20", "WCTR=131.878", "alpha_asc=43.7162", "alpha_dsc=-26.3461", "theta_asc=-14.162",
          "theta_dsc=0", "tAOA=0.376539"},
     };
-    for (const auto& sets : designs) {
-        INFO(label(sets));
-        const Params p = from(sets);
-        std::vector<const char*> dopri = sets;
-        dopri.push_back("integrator=2");
-        const Result march = kite::simulate(from(dopri), Method::converged);
-        const Result orbit = kite::simulate(p, Method::orbit);
-        REQUIRE(march.status == Status::converged);
-        REQUIRE(orbit.status == Status::converged);
-        INFO("orbit message: " << orbit.message);
-        CHECK(orbit.message.empty());
-        CHECK(metric(orbit, "orbit_iterations") <= p.orbit_max_iter);
-        CHECK(metric(orbit, "orbit_multiplier") < 1.0);
-        for (const char* name : {"cp", "period_s", "flywheel_mean_radps"}) {
-            INFO(name << ": orbit " << metric(orbit, name) << ", converged " << metric(march, name));
-            CHECK(rel(metric(orbit, name), metric(march, name)) <= 1e-6);
-        }
-        CHECK(metric(orbit, "simulated_s") < metric(march, "simulated_s"));
-    }
+    check_newton_converges(designs, 1.0);
 }
 
 TEST_CASE("A load the arm cannot lift at once holds it at its lowest point until the kite's pull can") {
