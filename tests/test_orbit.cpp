@@ -387,6 +387,13 @@ TEST_CASE("An orbit that does not exist is reported as such, never as converged"
     const Case cases[] = {
         {{"WCTR=0"}, Status::kite_out_of_range},        // the arm stays up, the depowered kite sinks
         {{"WLOAD=1000"}, Status::no_oscillation},       // the load holds the arm at its lowest point
+        // Held for good mid-stroke after about a minute. Newton's trial cycles from the
+        // first minimum fall into that hold; cut off at 3 periods each, they leave the
+        // march enough of t_max to end as `converged` does (run out, they used it up).
+        {{"V0=5.2885032785870418", "WLOAD=255.53602088001611", "WCTR=356.21590056244179", "AK=19.58426637948326",
+          "WK=43.085386034863177", "alpha_asc=34.922038499835246", "alpha_dsc=-36.162327267087633",
+          "theta_asc=-22.868484385837348", "theta_dsc=24.807684668699117", "tAOA=0.26761025802293786"},
+         Status::no_oscillation},
         {{"WK=5000"}, Status::arm_out_of_range},        // too heavy to fly
         {{"t_max=12"}, Status::not_converged},          // not even one Newton iteration fits
         {{"orbit_max_iter=1", "t_max=40"}, Status::not_converged},  // Newton gives up, marching runs out of time

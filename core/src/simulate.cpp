@@ -328,6 +328,10 @@ Result fail(const Failure& f, double simulated) {
     return r;
 }
 
+// A cycle of Newton's iteration (a trial step or a finite-difference perturbation) may
+// last at most this many times the period of the cycle it departs from.
+constexpr double kCycleLimit = 3.0;
+
 // Section distances below this are the rounding noise of the integration (a cycle is
 // tens of thousands of steps at a small dt), and so are the ratios between them.
 constexpr double kNoiseDistance = 1e-11;
@@ -500,9 +504,12 @@ struct Cycle {
     bool interior = false;  // its extremes include the steps' interior samples
 };
 
+// `max_period`: a cycle that has not reached the next minimum by then has failed (a trial
+// step or a perturbation of Newton's that fell into another regime, such as an arm held
+// for good), instead of running on to the no-oscillation limit or t_max.
 template <class In>
 std::optional<Failure> return_map(const Model& m, In& in, Budget& budget, const Vec4& z, Cycle& c,
-                                  bool interior = false) {
+                                  bool interior = false, double max_period = kInf) {
     budget.spent += in.t();
     place(in, z);
     in.restart_at_section();
@@ -512,8 +519,12 @@ std::optional<Failure> return_map(const Model& m, In& in, Budget& budget, const 
     c.interior = interior;
     c.rec.sample(in);
     in.interior_samples = interior ? StepperBase::kMaxInterior : 0;
-    const auto bad = to_next_minimum(in, budget.limit(m.p), &c.rec);
+    const double limit = budget.limit(m.p);
+    auto bad = to_next_minimum(in, std::min(limit, max_period), &c.rec);
     in.interior_samples = 0;
+    if (bad && max_period < limit && in.t() >= max_period)
+        bad = Failure{Status::not_converged, "a cycle of Newton's iteration took longer than " + fmt(max_period) +
+                                                 " s, " + fmt(kCycleLimit) + " times the period it started from"};
     if (bad) return bad;
     if (!in.in_section_mode())
         return Failure{Status::not_converged, "the orbit reached its next arm minimum in another mode"};
@@ -646,7 +657,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
             Vec4 zj = z0;
             const double dz = fd_step * scale[j];
             zj[j] += dz;
-            if (auto bad = return_map(m, in, budget, zj, cj)) return bad;
+            if (auto bad = return_map(m, in, budget, zj, cj, false, kCycleLimit * c0.sums.T)) return bad;
             J.col(j) = (cj.z1 - c0.z1) / dz;
         }
         return std::nullopt;
@@ -697,7 +708,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         // secant for the Jacobian like any other step.
         bool ok = false;
         for (int k = 0; k < 2 && !ok; ++k) {
-            const auto bad = return_map(m, in, budget, z + dz, cn, likely_last);
+            const auto bad = return_map(m, in, budget, z + dz, cn, likely_last, kCycleLimit * c.sums.T);
             ok = !bad && norm(cn.z1 - (z + dz)) < std::max(norm(r), 4.0 * p.orbit_rtol);
             if (ok && k == 0 && limited) trust = std::min(2.0 * trust, kTrustMax);
             if (!ok) dz *= 0.5;
