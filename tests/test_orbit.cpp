@@ -164,6 +164,77 @@ TEST_CASE("Newton converges on designs whose first arm minimum is far from the o
     check_newton_converges(designs, 1.0);
 }
 
+TEST_CASE("Where Newton fails from rest, the fallback march hands the orbit back to it near the orbit") {
+    // Two designs of a run of studies/optimize/design_v6.json on which Newton's method
+    // fails from the cold start (the return map is strongly nonlinear far from the orbit:
+    // it runs out of iterations, or no step stays in the section mode) and the fallback
+    // march converges slowly (multipliers of 0.8 and 0.9). Once the march's estimated distance from its orbit
+    // is 1e-2, Newton has a second attempt from there and converges; the answer is the
+    // march's orbit. Without the handover both were marched to the end.
+    const std::vector<std::vector<const char*>> designs{
+        {"WLOAD=20", "WCTR=133.606", "alpha_asc=17.3518", "alpha_dsc=-13.3401", "theta_asc=-25.0503",
+         "theta_dsc=3.12075", "tAOA=0.436333"},
+        {"WLOAD=41.6817", "WCTR=276.594", "alpha_asc=47.4382", "alpha_dsc=-60", "theta_asc=-1",
+         "theta_dsc=0.610433", "tAOA=0.649838"},
+    };
+    for (const auto& sets : designs) {
+        INFO(label(sets));
+        const Params p = from(sets);
+        std::vector<const char*> dopri = sets;
+        dopri.push_back("integrator=2");
+        const Result march = kite::simulate(from(dopri), Method::converged);
+        std::vector<kite::TraceRow> trace;
+        const Result orbit = kite::simulate(p, Method::orbit, &trace);
+        REQUIRE(march.status == Status::converged);
+        REQUIRE(orbit.status == Status::converged);
+        INFO("orbit message: " << orbit.message);
+        const std::string again = "the orbit was found by Newton's method again, from the state a march reached in ";
+        const std::size_t at = orbit.message.find(again);
+        REQUIRE(at != std::string::npos);
+        // The march stopped well before it would have converged by itself.
+        const double marched = std::atof(orbit.message.c_str() + at + again.size());
+        INFO("marched " << marched << " cycles, the whole march " << metric(march, "orbit_iterations"));
+        CHECK(marched >= 5.0);
+        CHECK(marched < 0.5 * metric(march, "orbit_iterations"));
+        CHECK(metric(orbit, "orbit_residual") <= p.orbit_rtol);
+        CHECK(metric(orbit, "orbit_multiplier") < 1.0);
+        for (const char* name : {"cp", "period_s", "flywheel_mean_radps"}) {
+            INFO(name << ": orbit " << metric(orbit, name) << ", converged " << metric(march, name));
+            CHECK(rel(metric(orbit, name), metric(march, name)) <= 1e-6);
+        }
+        // The trace is the reported cycle alone, as on any other converged orbit.
+        REQUIRE(trace.size() > 10);
+        INFO("trace spans " << trace.back().t - trace.front().t << " s");
+        CHECK(std::abs((trace.back().t - trace.front().t) - metric(orbit, "period_s")) <= 1e-9 * metric(orbit, "period_s"));
+    }
+}
+
+TEST_CASE("A second attempt of Newton's method that fails leaves the march to go on") {
+    // With orbit_max_iter = 1, Newton fails from the cold start on the baseline and again
+    // from the march's state (one step from an estimated distance of 1e-2 does not reach
+    // orbit_rtol): the march goes on from where it handed over and converges on the same
+    // orbit, and the time of both attempts is counted.
+    const Params p = from({"orbit_max_iter=1"});
+    const Result march = kite::simulate(from({"integrator=2"}), Method::converged);
+    std::vector<kite::TraceRow> trace;
+    const Result orbit = kite::simulate(p, Method::orbit, &trace);
+    REQUIRE(march.status == Status::converged);
+    REQUIRE(orbit.status == Status::converged);
+    INFO("orbit message: " << orbit.message);
+    CHECK(orbit.message.find("the orbit was found by marching instead; a second attempt of Newton's method, from "
+                             "the state the march reached in ") != std::string::npos);
+    CHECK(orbit.message.find("failed: Newton's method on the return map did not converge in 1 iterations") !=
+          std::string::npos);
+    for (const char* name : {"cp", "period_s", "flywheel_mean_radps"}) {
+        INFO(name << ": orbit " << metric(orbit, name) << ", converged " << metric(march, name));
+        CHECK(rel(metric(orbit, name), metric(march, name)) <= 1e-8);
+    }
+    CHECK(metric(orbit, "simulated_s") > metric(march, "simulated_s") + 5.0 * metric(march, "period_s"));
+    // Only the reported cycle is in the trace: nothing of the failed attempt.
+    REQUIRE(trace.size() > 10);
+    CHECK(std::abs((trace.back().t - trace.front().t) - metric(orbit, "period_s")) <= 1e-9 * metric(orbit, "period_s"));
+}
+
 TEST_CASE("A load the arm cannot lift at once holds it at its lowest point until the kite's pull can") {
     // WLOAD = 200 N: in the idle phase the flywheel stops and is held; at the arm's
     // minimum the clutch catches it (n omega = omegaF = 0), but the arm's moment M is

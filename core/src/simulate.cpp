@@ -385,12 +385,22 @@ struct Budget {
     double limit(const Params& p) const { return p.t_max - spent; }
 };
 
+// A march that may hand the orbit back to Newton's method (the orbit method's fallback):
+// once the estimated distance from the orbit is at most `distance` at an arm minimum in a
+// section mode, the march stops there, with `in` at that minimum, and sets `taken`.
+struct Handover {
+    double distance = 0.0;
+    bool taken = false;
+    int cycles = 0;       // the march's cycles so far
+    double period = 0.0;  // the last one's period, s
+};
+
 // The time-marching converged method. `at_minimum`: `in` already sits at an arm minimum
 // (a warm start, or the orbit solver's fallback); otherwise the first minimum ends the
 // start-up transient's first swing.
 template <class In>
 Result run_converged(const Model& m, In& in, std::vector<TraceRow>* trace, bool at_minimum, Budget& budget,
-                     OrbitSeed* out) {
+                     OrbitSeed* out, Handover* handover = nullptr) {
     const Params& p = m.p;
     if (!at_minimum)
         if (auto bad = to_next_minimum(in, budget.limit(p), nullptr)) return fail(*bad, budget.total(in));
@@ -437,6 +447,12 @@ Result run_converged(const Model& m, In& in, std::vector<TraceRow>* trace, bool 
             if (converged) {
                 residual = std::min(residual, d);
                 break;
+            }
+            if (handover && ratios.size() >= 4 && residual <= handover->distance && in.in_section_mode()) {
+                handover->taken = true;
+                handover->cycles = n_min;
+                handover->period = T;
+                return Result{};
             }
         }
         prev = in.x;
@@ -561,11 +577,29 @@ constexpr int kRefreshes = 3;
 // give the reported cycle.
 constexpr double kInteriorResidual = 100.0;
 constexpr int kWarmupCycles = 1;
+// The fallback march hands the orbit back to Newton's method at this estimated distance
+// from it, and that second attempt has at most this many iterations. (Of the 1170 designs
+// an earlier run of studies/optimize/design_v6.json evaluated, the 25 on which Newton ran
+// out of iterations from the cold start and the march converged took 3 to 5 iterations
+// from the march's state at 1e-2, 2 to 3 at 1e-3, where march and attempt cost 29 % more.
+// With the handover at 1e-2, the 27 fallbacks of that run that had been marched to the
+// end take 0.54 s together instead of 1.21 s.)
+constexpr double kHandoverDistance = 1e-2;
+constexpr int kRetryMaxIter = 10;
+
+// The second attempt of Newton's method, from the state the fallback march reached:
+// `spent` is the time simulated before it. It never falls back itself (neither to a cold
+// start nor to marching); it fails instead, and the march goes on.
+struct Retry {
+    double spent = 0.0;
+};
 
 template <class In>
-Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const OrbitSeed* warm, OrbitSeed* out) {
+Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const OrbitSeed* warm, OrbitSeed* out,
+                 const Retry* retry = nullptr) {
     const Params& p = m.p;
     Budget budget;
+    if (retry) budget.spent = retry->spent;
     // Relative step of the forward differences: large against the integrator's error
     // (ode_rtol), small against the map's curvature.
     const double fd_step = std::clamp(std::sqrt(p.ode_rtol) * 1e-1, 1e-7, 1e-4);
@@ -574,7 +608,16 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
     Mat4 J = Mat4::Zero();
     bool have_J = false;
 
-    // A warm start that goes wrong is retried cold, so the answer never depends on it.
+    // The second attempt's failure: the march it started from goes on.
+    const auto give_up = [&](const std::string& why) {
+        Result r;
+        r.status = Status::not_converged;
+        r.message = why;
+        r.metrics.set("simulated_s", budget.total(in));
+        return r;
+    };
+    // A warm start that goes wrong is retried cold, so the answer never depends on it
+    // (the second attempt gives up instead, through `march`).
     const auto cold = [&](double spent) {
         Result r = run_orbit(m, in, trace, nullptr, out);
         if (auto s = r.metrics.get("simulated_s")) r.metrics.set("simulated_s", *s + spent);
@@ -584,18 +627,49 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
     // initial state, so that the answer is the converged method's own, whatever state
     // Newton's iterations left behind; otherwise `in` sits at the first arm minimum of
     // the cold start, where the converged method would be too.
+    // Once the march is near its orbit, Newton's method has a second attempt from there
+    // (a design on which Newton fails from the cold start often has a strongly nonlinear
+    // return map far from the orbit, and a slow march: multipliers of 0.5 to 0.97). The
+    // orbit is the one the march approaches, so the answer is still the converged
+    // method's to the orbit tolerance. If the attempt fails, the march goes on from where
+    // it stopped, with the attempt's simulated time counted.
     const auto march = [&](int iterations, const std::string& why, bool from_start) {
+        if (retry) return give_up(why);
         in.set_tolerances(p.ode_rtol, p.ode_atol);
         if (from_start) {
             budget.spent += in.t();
             in.start();
         }
-        Result r = run_converged(m, in, trace, !from_start, budget, out);
-        r.metrics.set("orbit_iterations", iterations + r.metrics.get("orbit_iterations").value_or(0.0));
+        Handover handover{kHandoverDistance};
+        Result r = run_converged(m, in, trace, !from_start, budget, out, &handover);
+        const int marched = handover.cycles;
+        std::string second_failed;
+        if (handover.taken) {
+            const OrbitSeed seed = make_seed(section_of(in), handover.period, nullptr);
+            if (seed.valid()) {
+                In attempt(in);
+                const std::size_t trace_size = trace ? trace->size() : 0;
+                const Retry second{budget.spent};
+                Result rr = run_orbit(m, attempt, trace, &seed, out, &second);
+                if (rr.status == Status::converged) {
+                    rr.metrics.set("orbit_iterations",
+                                   iterations + marched + rr.metrics.get("orbit_iterations").value_or(0.0));
+                    rr.message = why + "; the orbit was found by Newton's method again, from the state a march reached in " +
+                                 std::to_string(marched) + " cycles";
+                    return rr;
+                }
+                if (trace) trace->resize(trace_size);
+                budget.spent = rr.metrics.get("simulated_s").value_or(budget.total(in)) - in.t();
+                second_failed = "; a second attempt of Newton's method, from the state the march reached in " +
+                                std::to_string(marched) + " cycles, failed: " + rr.message;
+            }
+            r = run_converged(m, in, trace, true, budget, out);
+        }
+        r.metrics.set("orbit_iterations", iterations + marched + r.metrics.get("orbit_iterations").value_or(0.0));
         if (r.status == Status::converged)
-            r.message = why + "; the orbit was found by marching instead";
+            r.message = why + "; the orbit was found by marching instead" + second_failed;
         else
-            r.message += " (marching, because " + why + ")";
+            r.message += " (marching, because " + why + second_failed + ")";
         return r;
     };
 
@@ -641,7 +715,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
     Cycle c{Vec4::Zero(), Sums{}, Recorder{&m, nullptr}};
     if (coarse) in.set_tolerances(kCoarseTol, std::max(p.ode_atol, kCoarseTol));
     if (auto bad = return_map(m, in, budget, z, c)) {
-        if (use_warm) return cold(budget.total(in));
+        if (use_warm && !retry) return cold(budget.total(in));
         return march(0, "the first cycle failed: " + bad->message, true);
     }
     // The Jacobian of the map at z by forward differences, P(z) being c.z1. Returns the
@@ -664,11 +738,12 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
     };
     if (!have_J)
         if (auto bad = fd_jacobian(z, c)) {
-            if (use_warm) return cold(budget.total(in));
+            if (use_warm && !retry) return cold(budget.total(in));
             return march(0, "a finite-difference cycle failed: " + bad->message, true);
         }
 
-    const int max_iter = static_cast<int>(p.orbit_max_iter);
+    const int max_iter = retry ? std::min(kRetryMaxIter, static_cast<int>(p.orbit_max_iter))
+                               : static_cast<int>(p.orbit_max_iter);
     int iterations = 0, refreshes = 0;
     double trust = kTrustFirst;
     double residual = kInf;
@@ -687,7 +762,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         }
         if (!coarse && residual <= p.orbit_rtol) break;
         if (iterations >= max_iter || !std::isfinite(residual)) {
-            if (use_warm) return cold(budget.total(in));
+            if (use_warm && !retry) return cold(budget.total(in));
             return march(iterations,
                          "Newton's method on the return map did not converge in " + std::to_string(iterations) +
                              " iterations (estimated distance " + fmt(residual) + ")",
@@ -717,7 +792,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
             trust = std::max(0.5 * trust, kTrustMin);
             dz = c.z1 - z;
             if (return_map(m, in, budget, z + dz, cn, likely_last)) {
-                if (use_warm) return cold(budget.total(in));
+                if (use_warm && !retry) return cold(budget.total(in));
                 return march(iterations, "no Newton step on the return map stayed in the section mode", true);
             }
         }
@@ -740,7 +815,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         if (stalled) {
             ++refreshes;
             if (auto bad = fd_jacobian(z + dz, cn)) {
-                if (use_warm) return cold(budget.total(in));
+                if (use_warm && !retry) return cold(budget.total(in));
                 return march(iterations, "a finite-difference cycle failed: " + bad->message, true);
             }
         } else if (dzs.cwiseAbs().maxCoeff() > 0.1 * (coarse ? kCoarseTol : p.ode_rtol)) {
@@ -761,13 +836,13 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
     double multiplier = Eigen::EigenSolver<Mat4>(J, false).eigenvalues().cwiseAbs().maxCoeff();
     if (!(multiplier < 1.0)) {
         if (auto bad = fd_jacobian(z, c)) {
-            if (use_warm) return cold(budget.total(in));
+            if (use_warm && !retry) return cold(budget.total(in));
             return march(iterations, "a finite-difference cycle at the orbit failed: " + bad->message, true);
         }
         multiplier = Eigen::EigenSolver<Mat4>(J, false).eigenvalues().cwiseAbs().maxCoeff();
     }
     if (!(multiplier < 1.0)) {
-        if (use_warm) return cold(budget.total(in));
+        if (use_warm && !retry) return cold(budget.total(in));
         Result res;
         res.status = Status::unstable_orbit;
         res.message = "a periodic orbit exists but is unstable: the largest multiplier of its return map is " +

@@ -26,7 +26,9 @@ constexpr const char* kCheckpointTag = "kitepower sweep checkpoint";
 // Version 2: warm-start chains, and the orbit seeds they need in the lines. Version 3:
 // the model holds the arm at rest on a held flywheel (heavy loads now converge), so the
 // points of an older checkpoint would not match the ones this version evaluates.
-constexpr int kCheckpointVersion = 3;
+// Version 4: the orbit method's fallback march hands the orbit back to Newton's method,
+// which changes the points that fell back (to the orbit tolerance, and a few statuses).
+constexpr int kCheckpointVersion = 4;
 
 BatchItem evaluate_one(const Params& p, Method method, const OrbitSeed* warm, bool want_seed) {
     BatchItem item;
