@@ -167,10 +167,11 @@ TEST_CASE("Newton converges on designs whose first arm minimum is far from the o
 TEST_CASE("Where Newton fails from rest, the fallback march hands the orbit back to it near the orbit") {
     // Two designs of a run of studies/optimize/design_v6.json on which Newton's method
     // fails from the cold start (the return map is strongly nonlinear far from the orbit:
-    // it runs out of iterations, or no step stays in the section mode) and the fallback
-    // march converges slowly (multipliers of 0.8 and 0.9). Once the march's estimated distance from its orbit
-    // is 1e-2, Newton has a second attempt from there and converges; the answer is the
-    // march's orbit. Without the handover both were marched to the end.
+    // no step stays in the section mode, or it runs out of iterations) and the fallback
+    // march converges slowly (multipliers of 0.9 and 0.7). Once the march's estimated
+    // distance from its orbit is 1e-2, Newton has a second attempt from there and
+    // converges; the answer is the march's orbit. Without the handover both were marched
+    // to the end, in 191 and 99 cycles.
     const std::vector<std::vector<const char*>> designs{
         {"WLOAD=20", "WCTR=133.606", "alpha_asc=17.3518", "alpha_dsc=-13.3401", "theta_asc=-25.0503",
          "theta_dsc=3.12075", "tAOA=0.436333"},
@@ -205,7 +206,8 @@ TEST_CASE("Where Newton fails from rest, the fallback march hands the orbit back
         // The trace is the reported cycle alone, as on any other converged orbit.
         REQUIRE(trace.size() > 10);
         INFO("trace spans " << trace.back().t - trace.front().t << " s");
-        CHECK(std::abs((trace.back().t - trace.front().t) - metric(orbit, "period_s")) <= 1e-9 * metric(orbit, "period_s"));
+        CHECK(std::abs((trace.back().t - trace.front().t) - metric(orbit, "period_s")) <=
+              1e-9 * metric(orbit, "period_s"));
     }
 }
 
@@ -232,7 +234,8 @@ TEST_CASE("A second attempt of Newton's method that fails leaves the march to go
     CHECK(metric(orbit, "simulated_s") > metric(march, "simulated_s") + 5.0 * metric(march, "period_s"));
     // Only the reported cycle is in the trace: nothing of the failed attempt.
     REQUIRE(trace.size() > 10);
-    CHECK(std::abs((trace.back().t - trace.front().t) - metric(orbit, "period_s")) <= 1e-9 * metric(orbit, "period_s"));
+    CHECK(std::abs((trace.back().t - trace.front().t) - metric(orbit, "period_s")) <=
+          1e-9 * metric(orbit, "period_s"));
 }
 
 TEST_CASE("A load the arm cannot lift at once holds it at its lowest point until the kite's pull can") {
