@@ -660,6 +660,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
                 }
                 if (trace) trace->resize(trace_size);
                 budget.spent = rr.metrics.get("simulated_s").value_or(budget.total(in)) - in.t();
+                in.steps_taken = attempt.steps_taken;  // the attempt's steps count against max_steps too
                 second_failed = "; a second attempt of Newton's method, from the state the march reached in " +
                                 std::to_string(marched) + " cycles, failed: " + rr.message;
             }
