@@ -69,6 +69,22 @@ std::string label(const std::vector<const char*>& sets) {
     return s.empty() ? "baseline" : s;
 }
 
+// The orbit method's result agrees with the march's to `tol` (relative) in each metric.
+void check_agree(const Result& orbit, const Result& march, std::initializer_list<const char*> names, double tol) {
+    for (const char* name : names) {
+        INFO(name << ": orbit " << metric(orbit, name) << ", converged " << metric(march, name));
+        CHECK(rel(metric(orbit, name), metric(march, name)) <= tol);
+    }
+}
+
+// A trace of a converged orbit holds the reported cycle alone: it spans one period.
+void check_one_cycle(const std::vector<kite::TraceRow>& trace, const Result& orbit) {
+    REQUIRE(trace.size() > 10);
+    const double span = trace.back().t - trace.front().t;
+    INFO("trace spans " << span << " s");
+    CHECK(std::abs(span - metric(orbit, "period_s")) <= 1e-9 * metric(orbit, "period_s"));
+}
+
 // Newton converges on each design (no fallback to marching) and agrees with marching by
 // the same integrator to 1e-6 in cp, period and flywheel speed, in less than `sim_ratio`
 // of the march's simulated time.
@@ -86,10 +102,7 @@ void check_newton_converges(const std::vector<std::vector<const char*>>& designs
         CHECK(orbit.message.empty());
         CHECK(metric(orbit, "orbit_iterations") <= p.orbit_max_iter);
         CHECK(metric(orbit, "orbit_multiplier") < 1.0);
-        for (const char* name : {"cp", "period_s", "flywheel_mean_radps"}) {
-            INFO(name << ": orbit " << metric(orbit, name) << ", converged " << metric(march, name));
-            CHECK(rel(metric(orbit, name), metric(march, name)) <= 1e-6);
-        }
+        check_agree(orbit, march, {"cp", "period_s", "flywheel_mean_radps"}, 1e-6);
         CHECK(metric(orbit, "simulated_s") < sim_ratio * metric(march, "simulated_s"));
     }
 }
@@ -106,10 +119,7 @@ TEST_CASE("The orbit method agrees with the converged method on a dozen varied p
         REQUIRE(orbit.status == Status::converged);
         INFO("orbit message: " << orbit.message);
         CHECK(orbit.message.empty());  // Newton converged: no fallback to marching
-        for (const char* name : {"cp", "period_s", "flywheel_mean_radps", "power_W", "wind_mean_mps"}) {
-            INFO(name << ": orbit " << metric(orbit, name) << ", converged " << metric(march, name));
-            CHECK(rel(metric(orbit, name), metric(march, name)) <= 1e-6);
-        }
+        check_agree(orbit, march, {"cp", "period_s", "flywheel_mean_radps", "power_W", "wind_mean_mps"}, 1e-6);
         CHECK(metric(orbit, "orbit_residual") <= p.orbit_rtol);
         CHECK(metric(orbit, "orbit_iterations") <= p.orbit_max_iter);
         CHECK(metric(orbit, "cycles") == 1.0);
@@ -199,15 +209,9 @@ TEST_CASE("Where Newton fails from rest, the fallback march hands the orbit back
         CHECK(marched < 0.5 * metric(march, "orbit_iterations"));
         CHECK(metric(orbit, "orbit_residual") <= p.orbit_rtol);
         CHECK(metric(orbit, "orbit_multiplier") < 1.0);
-        for (const char* name : {"cp", "period_s", "flywheel_mean_radps"}) {
-            INFO(name << ": orbit " << metric(orbit, name) << ", converged " << metric(march, name));
-            CHECK(rel(metric(orbit, name), metric(march, name)) <= 1e-6);
-        }
+        check_agree(orbit, march, {"cp", "period_s", "flywheel_mean_radps"}, 1e-6);
         // The trace is the reported cycle alone, as on any other converged orbit.
-        REQUIRE(trace.size() > 10);
-        INFO("trace spans " << trace.back().t - trace.front().t << " s");
-        CHECK(std::abs((trace.back().t - trace.front().t) - metric(orbit, "period_s")) <=
-              1e-9 * metric(orbit, "period_s"));
+        check_one_cycle(trace, orbit);
     }
 }
 
@@ -227,15 +231,10 @@ TEST_CASE("A second attempt of Newton's method that fails leaves the march to go
                              "the state the march reached in ") != std::string::npos);
     CHECK(orbit.message.find("failed: Newton's method on the return map did not converge in 1 iterations") !=
           std::string::npos);
-    for (const char* name : {"cp", "period_s", "flywheel_mean_radps"}) {
-        INFO(name << ": orbit " << metric(orbit, name) << ", converged " << metric(march, name));
-        CHECK(rel(metric(orbit, name), metric(march, name)) <= 1e-8);
-    }
+    check_agree(orbit, march, {"cp", "period_s", "flywheel_mean_radps"}, 1e-8);
     CHECK(metric(orbit, "simulated_s") > metric(march, "simulated_s") + 5.0 * metric(march, "period_s"));
     // Only the reported cycle is in the trace: nothing of the failed attempt.
-    REQUIRE(trace.size() > 10);
-    CHECK(std::abs((trace.back().t - trace.front().t) - metric(orbit, "period_s")) <=
-          1e-9 * metric(orbit, "period_s"));
+    check_one_cycle(trace, orbit);
 }
 
 TEST_CASE("A load the arm cannot lift at once holds it at its lowest point until the kite's pull can") {
@@ -253,10 +252,7 @@ TEST_CASE("A load the arm cannot lift at once holds it at its lowest point until
     REQUIRE(orbit.status == Status::converged);
     INFO("orbit message: " << orbit.message);
     CHECK(orbit.message.empty());
-    for (const char* name : {"cp", "period_s", "flywheel_mean_radps", "engaged_s"}) {
-        INFO(name << ": orbit " << metric(orbit, name) << ", converged " << metric(march, name));
-        CHECK(rel(metric(orbit, name), metric(march, name)) <= 1e-6);
-    }
+    check_agree(orbit, march, {"cp", "period_s", "flywheel_mean_radps", "engaged_s"}, 1e-6);
     CHECK(rel(metric(march, "tether_power_W"), metric(march, "power_W")) <= 1e-6);
     // The reported cycle starts with the hold: engaged, arm and flywheel at rest, the
     // arm angle fixed, while the tension builds up (13 ms, from 1540 to 1920 N).
