@@ -200,3 +200,33 @@ TEST_CASE("A failed run leaves no trace rows") {
     CHECK(r.status == Status::not_converged);
     CHECK(trace.empty());
 }
+
+TEST_CASE("rhs_evaluations counts the right-hand sides an evaluation used") {
+    // RK4 evaluates four per step (its first stage is the previous step's end), plus a
+    // few for locating each event and restarting after it.
+    const Result paper = kite::simulate(with({}), Method::paper);
+    REQUIRE(paper.status == Status::completed);
+    const double steps = metric(paper, "simulated_s") / 0.002;
+    const double rhs = metric(paper, "rhs_evaluations");
+    INFO("paper: " << rhs << " right-hand sides over " << steps << " steps of 2 ms");
+    CHECK(rhs >= 4.0 * steps);
+    CHECK(rhs <= 1.1 * 4.0 * steps);
+    // Half the step, about twice the right-hand sides (the events' share stays the same).
+    const Result fine = kite::simulate(with({"dt=0.001"}), Method::paper);
+    REQUIRE(fine.status == Status::completed);
+    const double ratio = metric(fine, "rhs_evaluations") / rhs;
+    INFO("dt = 1 ms against 2 ms: " << ratio);
+    CHECK(ratio > 1.9);
+    CHECK(ratio < 2.05);
+    // The orbit method's cost on the baseline, in a unit that does not depend on the
+    // machine: at most a tenth of the paper procedure's (kite bench prints the ratio).
+    const Result orbit = kite::simulate(with({}), Method::orbit);
+    REQUIRE(orbit.status == Status::converged);
+    INFO("orbit: " << metric(orbit, "rhs_evaluations"));
+    CHECK(metric(orbit, "rhs_evaluations") > 1000.0);
+    CHECK(metric(orbit, "rhs_evaluations") < 0.1 * rhs);
+    // A failed evaluation reports what it spent too.
+    const Result held = kite::simulate(with({"WLOAD=1000"}), Method::converged);
+    REQUIRE(held.status == Status::no_oscillation);
+    CHECK(metric(held, "rhs_evaluations") > 0.0);
+}

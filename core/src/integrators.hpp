@@ -84,6 +84,10 @@ public:
     // simulated time bounds a run's work only when the steps are not tiny.
     long steps_taken = 0;
     const long max_steps;
+    // Right-hand sides evaluated in this evaluation, over every restart (every stage,
+    // rejected steps, event location and interior samples included): its cost in a unit
+    // that does not depend on the machine.
+    mutable long rhs_evaluations = 0;
 
     // Interior samples of each step, for the extremes of a reported cycle (peak tension,
     // arm angles, ...), which would otherwise be sampled only at the step ends: with the
@@ -200,13 +204,19 @@ public:
         return mode.has_shift() && t_ramp() < m_.p.tAOA ? mode.ramp_from : m_.p.alpha_asc;
     }
 
-    void refresh() { a = evaluate(m_, mode, t_ramp(), x, f); }
+    void refresh() { a = rhs(mode, t_ramp(), x, f); }
     double t() const { return clock.value(); }
     // Time since the current angle-of-attack shift started.
     double t_ramp() const { return clock.since(mode.ramp_start); }
 
 protected:
     const Model& m_;
+
+    // The right-hand side (model.hpp's evaluate), counted.
+    Aux rhs(const Mode& md, double t_ramp, const State& xs, State& dx) const {
+        ++rhs_evaluations;
+        return evaluate(m_, md, t_ramp, xs, dx);
+    }
 
     // Longest step to the end of the current angle-of-attack shift (a kink in alpha),
     // or `h` when there is none ahead. A remainder below 1e-14 s is rounding of a ramp
@@ -362,7 +372,7 @@ public:
         const EventMask active = active_events(g0);
         State x1, f1;
         rk4(h, x1);
-        Aux a1 = evaluate(m_, mode, t_ramp() + h, x1, f1);
+        Aux a1 = rhs(mode, t_ramp() + h, x1, f1);
         const EventMask crossed = crossings(active, g0, x1, a1);
         if (!crossed) {
             clock.advance(h);
@@ -376,7 +386,7 @@ public:
             active, g0, h, x1, f1, a1, crossed,
             [&](double tau, State& xc, State& fc) {
                 rk4(tau, xc);
-                return evaluate(m_, mode, s + tau, xc, fc);
+                return rhs(mode, s + tau, xc, fc);
             },
             [&](double tau, State& xc) { rk4(tau, xc); });
     }
@@ -388,11 +398,11 @@ private:
         const double s = t_ramp();
         State k2, k3, k4, tmp;
         tmp = x + (0.5 * h) * f;
-        evaluate(m_, mode, s + 0.5 * h, tmp, k2);
+        rhs(mode, s + 0.5 * h, tmp, k2);
         tmp = x + (0.5 * h) * k2;
-        evaluate(m_, mode, s + 0.5 * h, tmp, k3);
+        rhs(mode, s + 0.5 * h, tmp, k3);
         tmp = x + h * k3;
-        evaluate(m_, mode, s + h, tmp, k4);
+        rhs(mode, s + h, tmp, k4);
         out = x + (h / 6.0) * (f + 2.0 * (k2 + k3) + k4);
     }
 };
@@ -453,17 +463,17 @@ public:
             // Stages (Butcher tableau of DOPRI5; c = 0, 1/5, 3/10, 4/5, 8/9, 1, 1).
             k_[0] = f;
             State tmp = x + h * (a21 * k_[0]);
-            evaluate(m_, mode, s + c2 * h, tmp, k_[1]);
+            rhs(mode, s + c2 * h, tmp, k_[1]);
             tmp = x + h * (a31 * k_[0] + a32 * k_[1]);
-            evaluate(m_, mode, s + c3 * h, tmp, k_[2]);
+            rhs(mode, s + c3 * h, tmp, k_[2]);
             tmp = x + h * (a41 * k_[0] + a42 * k_[1] + a43 * k_[2]);
-            evaluate(m_, mode, s + c4 * h, tmp, k_[3]);
+            rhs(mode, s + c4 * h, tmp, k_[3]);
             tmp = x + h * (a51 * k_[0] + a52 * k_[1] + a53 * k_[2] + a54 * k_[3]);
-            evaluate(m_, mode, s + c5 * h, tmp, k_[4]);
+            rhs(mode, s + c5 * h, tmp, k_[4]);
             tmp = x + h * (a61 * k_[0] + a62 * k_[1] + a63 * k_[2] + a64 * k_[3] + a65 * k_[4]);
-            evaluate(m_, mode, s + h, tmp, k_[5]);
+            rhs(mode, s + h, tmp, k_[5]);
             State x1 = x + h * (a71 * k_[0] + a73 * k_[2] + a74 * k_[3] + a75 * k_[4] + a76 * k_[5]);
-            Aux a1 = evaluate(m_, mode, s + h, x1, k_[6]);
+            Aux a1 = rhs(mode, s + h, x1, k_[6]);
             const State err =
                 h * (e1 * k_[0] + e3 * k_[2] + e4 * k_[3] + e5 * k_[4] + e6 * k_[5] + e7 * k_[6]);
             double en = 0.0;
@@ -509,7 +519,7 @@ public:
                 active, g0, h, x1, f1, a1, crossed,
                 [&](double tau, State& xc, State& fc) {
                     interpolate(tau, xc);
-                    return evaluate(m_, mode, s + tau, xc, fc);
+                    return rhs(mode, s + tau, xc, fc);
                 },
                 interpolate);
             // The step ran to the event, in the mode before it.
@@ -550,7 +560,7 @@ private:
         for (int j = 0; j < k; ++j) {
             const double tau = h_end * (j + 1) / (k + 1);
             dense(tau, h, interior_x[static_cast<std::size_t>(j)]);
-            interior_a[static_cast<std::size_t>(j)] = evaluate(m_, md, s + tau, interior_x[static_cast<std::size_t>(j)], fc);
+            interior_a[static_cast<std::size_t>(j)] = rhs(md, s + tau, interior_x[static_cast<std::size_t>(j)], fc);
         }
         n_interior = k;
     }

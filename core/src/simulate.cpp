@@ -130,7 +130,7 @@ const std::vector<std::string_view>& metric_names() {
         "tether_angle_mean_deg", "lift_to_drag_max", "lift_to_drag_min", "alpha_eff_max_deg",
         "alpha_eff_min_deg", "kite_speed_max_mps", "relative_wind_max_mps", "tether_power_W",
         "cycles",           "simulated_s",       "orbit_residual",        "orbit_iterations",
-        "orbit_multiplier"};
+        "orbit_multiplier", "rhs_evaluations"};
     return names;
 }
 
@@ -651,6 +651,9 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
                 const std::size_t trace_size = trace ? trace->size() : 0;
                 const Retry second{budget.spent};
                 Result rr = run_orbit(m, attempt, trace, &seed, out, &second);
+                // The attempt's work counts, whatever its outcome.
+                in.steps_taken = attempt.steps_taken;
+                in.rhs_evaluations = attempt.rhs_evaluations;
                 if (rr.status == Status::converged) {
                     rr.metrics.set("orbit_iterations",
                                    iterations + marched + rr.metrics.get("orbit_iterations").value_or(0.0));
@@ -660,7 +663,6 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
                 }
                 if (trace) trace->resize(trace_size);
                 budget.spent = rr.metrics.get("simulated_s").value_or(budget.total(in)) - in.t();
-                in.steps_taken = attempt.steps_taken;  // the attempt's steps count against max_steps too
                 second_failed = "; a second attempt of Newton's method, from the state the march reached in " +
                                 std::to_string(marched) + " cycles, failed: " + rr.message;
             }
@@ -869,9 +871,8 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
 }
 
 template <class In>
-Result run_method(const Model& m, Method method, std::vector<TraceRow>* trace, const OrbitSeed* warm,
+Result run_method(const Model& m, In& in, Method method, std::vector<TraceRow>* trace, const OrbitSeed* warm,
                   OrbitSeed* out) {
-    In in(m);
     if (method == Method::orbit) return run_orbit(m, in, trace, warm, out);
     Budget budget;
     if (method == Method::converged && warm && warm->valid()) {
@@ -891,6 +892,16 @@ Result run_method(const Model& m, Method method, std::vector<TraceRow>* trace, c
     return run_converged(m, in, trace, false, budget, out);
 }
 
+// The evaluation with its cost in right-hand sides, whatever its outcome.
+template <class In>
+Result run_counted(const Model& m, Method method, std::vector<TraceRow>* trace, const OrbitSeed* warm,
+                   OrbitSeed* out) {
+    In in(m);
+    Result r = run_method(m, in, method, trace, warm, out);
+    r.metrics.set("rhs_evaluations", static_cast<double>(in.rhs_evaluations));
+    return r;
+}
+
 }  // namespace
 
 Result simulate(const Params& p, Method method, std::vector<TraceRow>* trace) {
@@ -902,8 +913,8 @@ Result simulate(const Params& p, Method method, std::vector<TraceRow>* trace, co
     const Model m(p);
     if (out) *out = OrbitSeed{};
     const std::size_t trace_start = trace ? trace->size() : 0;
-    Result r = integrator_for(p, method) == IntegratorKind::dopri5 ? run_method<Dopri5>(m, method, trace, warm, out)
-                                                                   : run_method<Rk4>(m, method, trace, warm, out);
+    Result r = integrator_for(p, method) == IntegratorKind::dopri5 ? run_counted<Dopri5>(m, method, trace, warm, out)
+                                                                   : run_counted<Rk4>(m, method, trace, warm, out);
     if (trace && !is_success(r.status)) trace->resize(trace_start);
     if (out && !is_success(r.status)) *out = OrbitSeed{};
     return r;

@@ -170,7 +170,7 @@ int run_orbit_bench(const OrbitBenchOptions& o) {
         const double c = *r.metrics.get("cp"), cr = *rr.metrics.get("cp");
         return std::abs(c - cr) / std::abs(cr);
     };
-    std::vector<double> err[kMethods], ms[kMethods];
+    std::vector<double> err[kMethods], ms[kMethods], rhs[kMethods];
     int failed[kMethods] = {0, 0, 0}, ref_ok = 0;
     for (std::size_t i = 0; i < n; ++i) {
         const bool ok = is_success(ref[i].status);
@@ -184,7 +184,10 @@ int run_orbit_bench(const OrbitBenchOptions& o) {
                 err[k].push_back(e);
                 if (!is_success(t.result.status)) ++failed[k];
             }
-            if (is_success(t.result.status)) ms[k].push_back(1e3 * t.seconds);
+            if (is_success(t.result.status)) {
+                ms[k].push_back(1e3 * t.seconds);
+                rhs[k].push_back(t.result.metrics.get("rhs_evaluations").value_or(0.0));
+            }
             const std::string cell = is_success(t.result.status) ? sci(e, 1) : std::string(status_name(t.result.status));
             std::printf(" | %-9s %9s", cell.substr(0, 9).c_str(), fixed(1e3 * t.seconds, 3).c_str());
         }
@@ -194,17 +197,26 @@ int run_orbit_bench(const OrbitBenchOptions& o) {
     std::printf("(cells: relative Cp error against the reference, or the status; ms per evaluation)\n\n");
 
     // Per method.
-    double med[kMethods], worst[kMethods];
-    std::printf("%-10s %12s %12s %14s %14s %9s\n", "method", "median ms", "evals/s", "worst |dCp|/Cp",
-                "median |dCp|/Cp", "failures");
+    double med[kMethods], worst[kMethods], med_rhs[kMethods];
+    std::printf("%-10s %12s %12s %14s %14s %9s %12s\n", "method", "median ms", "evals/s", "worst |dCp|/Cp",
+                "median |dCp|/Cp", "failures", "median rhs");
     for (int k = 0; k < kMethods; ++k) {
         med[k] = median(ms[k]);
+        med_rhs[k] = median(rhs[k]);
         worst[k] = err[k].empty() ? std::numeric_limits<double>::quiet_NaN() : *std::max_element(err[k].begin(), err[k].end());
-        std::printf("%-10s %12s %12s %14s %14s %9d\n", std::string(method_name(methods[k])).c_str(), fixed(med[k], 3).c_str(),
-                    fixed(1e3 / med[k], 1).c_str(), sci(worst[k]).c_str(), sci(median(err[k])).c_str(), failed[k]);
+        std::printf("%-10s %12s %12s %14s %14s %9d %12s\n", std::string(method_name(methods[k])).c_str(),
+                    fixed(med[k], 3).c_str(), fixed(1e3 / med[k], 1).c_str(), sci(worst[k]).c_str(),
+                    sci(median(err[k])).c_str(), failed[k], fixed(med_rhs[k], 0).c_str());
     }
     std::printf("ratios of median time: paper/orbit %.1f, converged/orbit %.1f, converged/paper %.1f\n",
                 med[0] / med[2], med[1] / med[2], med[1] / med[0]);
+    // Right-hand sides per evaluation: the same on every machine. The ratios of time
+    // follow them, less the adaptive step's own work (error estimate, step control,
+    // dense output, Newton's linear algebra): the orbit method spends about a quarter
+    // more time per right-hand side than RK4.
+    std::printf("ratios of median right-hand sides (rhs_evaluations, the same on any machine): paper/orbit %.1f, "
+                "converged/orbit %.1f\n",
+                med_rhs[0] / med_rhs[2], med_rhs[1] / med_rhs[2]);
     std::printf("(errors over the %d of %zu points whose reference converged; a failure counts as an infinite error)\n\n",
                 ref_ok, n);
 
@@ -232,10 +244,11 @@ int run_orbit_bench(const OrbitBenchOptions& o) {
     const double warm_rate = throughput(seed.valid() ? &seed : nullptr, warm_r);
     const double warm_err = err_of(warm_r, ref[0]);
     std::printf("baseline, orbit method, one thread, evaluations per second over 0.5 s:\n"
-                "  cold: %.0f evals/s (%.3f ms each)\n"
-                "  warm, seeded from the orbit of WLOAD = 81 N: %.0f evals/s (%.3f ms each), |dCp|/Cp %s, "
-                "%d Newton iterations\n\n",
-                cold_rate, 1e3 / cold_rate, warm_rate, 1e3 / warm_rate, sci(warm_err).c_str(),
+                "  cold: %.0f evals/s (%.3f ms each, %.0f right-hand sides)\n"
+                "  warm, seeded from the orbit of WLOAD = 81 N: %.0f evals/s (%.3f ms each, %.0f right-hand sides), "
+                "|dCp|/Cp %s, %d Newton iterations\n\n",
+                cold_rate, 1e3 / cold_rate, cold_r.metrics.get("rhs_evaluations").value_or(-1), warm_rate,
+                1e3 / warm_rate, warm_r.metrics.get("rhs_evaluations").value_or(-1), sci(warm_err).c_str(),
                 static_cast<int>(warm_r.metrics.get("orbit_iterations").value_or(-1)));
 
     std::printf("summary: orbit is %.1fx faster than paper (median, cold), worst relative Cp error %s over %d points "

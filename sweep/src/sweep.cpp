@@ -27,7 +27,8 @@ constexpr const char* kCheckpointTag = "kitepower sweep checkpoint";
 // the model holds the arm at rest on a held flywheel (heavy loads now converge), so the
 // points of an older checkpoint would not match the ones this version evaluates.
 // Version 4: the orbit method's fallback march hands the orbit back to Newton's method,
-// which changes the points that fell back (to the orbit tolerance, and a few statuses).
+// which changes the points that fell back (to the orbit tolerance, and a few statuses),
+// and every point reports rhs_evaluations.
 constexpr int kCheckpointVersion = 4;
 
 BatchItem evaluate_one(const Params& p, Method method, const OrbitSeed* warm, bool want_seed) {
