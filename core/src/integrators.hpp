@@ -449,7 +449,7 @@ public:
         restart();
     }
     // Forget the controller's history after a discontinuity in the state or the mode.
-    void restart() { err_old_ = 1e-4; }
+    void restart() { log_err_old_ = kLogErrFloor; }
 
     EventMask step(double t_stop) {
         std::array<double, N_EVENTS> g0{};
@@ -491,11 +491,13 @@ public:
                 continue;
             }
             ++steps_;
-            // Lund's PI controller as in DOPRI5 (beta = 0.04).
-            const double en_c = std::max(en, 1e-10);
-            const double fac = std::pow(en_c, 0.2 - 0.04 * 0.75) * std::pow(err_old_, -0.04) / 0.9;
+            // Lund's PI controller as in DOPRI5 (beta = 0.04):
+            // fac = en^(0.2 - 0.75 beta) err_old^(-beta) / 0.9, from one logarithm and one
+            // exponential (two pow() calls took 4 % of the orbit method's time).
+            const double log_en = std::log(std::max(en, 1e-10));
+            const double fac = std::exp((0.2 - 0.04 * 0.75) * log_en - 0.04 * log_err_old_) / 0.9;
             const double h_new = h / std::clamp(fac, 0.1, 5.0);
-            err_old_ = std::max(en, 1e-4);
+            log_err_old_ = std::max(log_en, kLogErrFloor);
             // A step shortened to a stop time says nothing about the step size the
             // solution allows: keep the earlier proposal then.
             if (!clipped) h_ = h_new;
@@ -534,7 +536,9 @@ public:
 private:
     double rtol_, atol_;
     double h_ = kFirstStep;  // proposal for the next step
-    double err_old_ = 1e-4;
+    // log of the last accepted step's error norm, at least log(1e-4) as in DOPRI5.
+    static constexpr double kLogErrFloor = -9.210340371976182;  // log(1e-4)
+    double log_err_old_ = kLogErrFloor;
     long steps_ = 0;
     std::array<State, 7> k_;
     std::array<State, 5> r_;

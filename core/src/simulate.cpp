@@ -533,10 +533,14 @@ std::optional<Failure> return_map(const Model& m, In& in, Budget& budget, const 
     c.sums = Sums{};
     c.rec = Recorder{&m, c.rec.trace};
     c.interior = interior;
-    c.rec.sample(in);
+    // Only a cycle with interior samples is ever reported (run_orbit runs the reported
+    // cycle again otherwise), so only such a cycle, or one that writes a trace, records
+    // its extremes.
+    Recorder* rec = interior || c.rec.trace ? &c.rec : nullptr;
+    if (rec) rec->sample(in);
     in.interior_samples = interior ? StepperBase::kMaxInterior : 0;
     const double limit = budget.limit(m.p);
-    auto bad = to_next_minimum(in, std::min(limit, max_period), &c.rec);
+    auto bad = to_next_minimum(in, std::min(limit, max_period), rec);
     in.interior_samples = 0;
     if (bad && max_period < limit && in.t() >= max_period)
         bad = Failure{Status::not_converged, "a cycle of Newton's iteration took longer than " + fmt(max_period) +
@@ -583,7 +587,7 @@ constexpr int kWarmupCycles = 1;
 // out of iterations from the cold start and the march converged took 3 to 5 iterations
 // from the march's state at 1e-2, 2 to 3 at 1e-3, where march and attempt cost 29 % more.
 // With the handover at 1e-2, the 27 fallbacks of that run that had been marched to the
-// end take 0.54 s together instead of 1.21 s.)
+// end take 0.57 s together instead of 1.21 s.)
 constexpr double kHandoverDistance = 1e-2;
 constexpr int kRetryMaxIter = 10;
 
