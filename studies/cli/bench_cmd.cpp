@@ -212,8 +212,8 @@ int run_orbit_bench(const OrbitBenchOptions& o) {
                 med[0] / med[2], med[1] / med[2], med[1] / med[0]);
     // Right-hand sides per evaluation: the same on every machine. The ratios of time
     // follow them, less the adaptive step's own work (error estimate, step control,
-    // dense output, Newton's linear algebra): the orbit method spends about a quarter
-    // more time per right-hand side than RK4.
+    // dense output, Newton's linear algebra): the orbit method spends 15 to 25 % more
+    // time per right-hand side than RK4.
     std::printf("ratios of median right-hand sides (rhs_evaluations, the same on any machine): paper/orbit %.1f, "
                 "converged/orbit %.1f\n",
                 med_rhs[0] / med_rhs[2], med_rhs[1] / med_rhs[2]);
