@@ -557,6 +557,7 @@ TEST_CASE("kite bench orbit prints its table and a one-line summary") {
     const Run r = kite_cli("bench orbit --points 0 --reps 1 --reference-dt 0.002 --reference-rtol 1e-10 --threads 1", "bench");
     REQUIRE(r.status == 0);
     CHECK_THAT(r.out, Catch::Contains("median ms") && Catch::Contains("paper/orbit"));
+    CHECK_THAT(r.out, Catch::Contains("median rhs") && Catch::Contains("ratios of median right-hand sides"));
     const auto last = r.out.substr(r.out.rfind("summary:"));
     CHECK(std::count(last.begin(), last.end(), '\n') == 1);
     CHECK_THAT(last, Catch::Contains("faster than paper") && Catch::Contains("worst relative Cp error"));
