@@ -684,9 +684,12 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
     // tolerance (a cycle costs about 60 % as much), Jacobian included; the last few
     // iterations then run at ode_rtol. Inexact Newton: the coarse phase only has to bring
     // z close, so its integration error does not reach the answer. The start-up transient
-    // to the first minimum runs at ode_rtol, so that a failure there, or the march from
-    // that minimum, is exactly what the converged method gives with the same integrator.
+    // to the first minimum runs at the coarse tolerance too (3 % of the bench's right-hand
+    // sides at the median, 8 % on average). Where it fails, or ends outside a section mode,
+    // the converged method's own transient at ode_rtol decides: the transient is run again
+    // at ode_rtol, or the march starts from rest.
     bool coarse = In::kAdaptive && !use_warm && p.ode_rtol < kCoarseTol;
+    const auto set_coarse = [&] { in.set_tolerances(kCoarseTol, std::max(p.ode_atol, kCoarseTol)); };
 
     if (use_warm) {
         z = to_vec(warm->z);
@@ -697,15 +700,25 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
     } else {
         in.start();
         if (auto bad = check_state(in)) return fail(*bad, 0.0);
-        if (auto bad = to_next_minimum(in, budget.limit(p), nullptr)) return fail(*bad, budget.total(in));
+        if (coarse) set_coarse();
+        bool transient_coarse = coarse;
+        if (auto bad = to_next_minimum(in, budget.limit(p), nullptr)) {
+            if (!transient_coarse) return fail(*bad, budget.total(in));
+            // Again at ode_rtol, as the converged method runs it: its outcome is the answer.
+            transient_coarse = false;
+            in.set_tolerances(p.ode_rtol, p.ode_atol);
+            budget.spent += in.t();
+            in.start();
+            if (auto again = to_next_minimum(in, budget.limit(p), nullptr)) return fail(*again, budget.total(in));
+        }
         reset_integrals(in.x);
         if (!in.in_section_mode())
             return march(0,
                          "the arm minimum is not in a section mode of the Newton solver (clutch free, or just "
                          "engaged on a flywheel at rest)",
-                         false);
+                         transient_coarse);
         z = section_of(in);
-        if (coarse) in.set_tolerances(kCoarseTol, std::max(p.ode_atol, kCoarseTol));
+        if (coarse) set_coarse();
         // One plain cycle first lets the fast modes (multipliers about 0.1) die out, so
         // that the Jacobian is taken where the map is closer to linear.
         for (int k = 0; k < kWarmupCycles; ++k) {
@@ -720,7 +733,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
     const auto norm = [&](const Vec4& v) { return v.cwiseQuotient(scale).cwiseAbs().maxCoeff(); };
 
     Cycle c{Vec4::Zero(), Sums{}, Recorder{&m, nullptr}};
-    if (coarse) in.set_tolerances(kCoarseTol, std::max(p.ode_atol, kCoarseTol));
+    if (coarse) set_coarse();
     if (auto bad = return_map(m, in, budget, z, c)) {
         if (use_warm && !retry) return cold(budget.total(in));
         return march(0, "the first cycle failed: " + bad->message, true);
