@@ -423,9 +423,13 @@ public:
 
     // The longest step: the event functions are checked only at step ends, so a step
     // must be short against the cycle (about 3 s) for no sign change to hide inside one.
-    // 0.1 s instead of 0.05 s saves about 9 % of the orbit method's time; over the paper
-    // studies the two give the same status on every point and cp within 1.1e-7.
-    static constexpr double kMaxStep = 0.1;
+    // It bounds the steps of the engaged phase, where the solution is smooth; the idle
+    // phase's steps are set by the error of V2A (0.01 to 0.03 s at ode_rtol). 0.1 s
+    // instead of 0.05 s saved about 9 % of the orbit method's time, 0.2 s instead of
+    // 0.1 s saves 4 % of the bench's right-hand sides (median). Over the paper studies
+    // (811 points, orbit and converged) and the 1170 designs of a design_v6 run, 0.2 s
+    // gives the same status on every point as 0.1 s, and cp within 8.3e-8.
+    static constexpr double kMaxStep = 0.2;
     // Below this step (s) the error control has failed.
     static constexpr double kMinStep = 1e-12;
 
