@@ -410,6 +410,36 @@ TEST_CASE("Warm starts do not change the answer, and runs are deterministic") {
     }
 }
 
+TEST_CASE("Newton seeded across the jump of the map where the flywheel comes to rest finds the march's orbit") {
+    // At AR = 5, WLOAD = 170 the flywheel stops in the idle phase and the clutch catches
+    // it at rest at the arm minimum (the section's omegaF is 0). From a minimum where it
+    // still turns at 6.5e-10 rad/s, the cycle starts with the clutch free and ends caught
+    // at rest. With the coarse phase at 1e-3 (an experiment, not the default), Newton
+    // stopped at this state on this point of studies/paper/fig12_aspect_ratio.json: its
+    // cycle returned within 1e-10 of it, but only across the jump, and its cp was 2.3e-5
+    // off. run_orbit now goes on from the flywheel at rest in that case. At the default
+    // settings this seed does not meet the orbit tolerance by itself, so this checks the
+    // outcome (the march's orbit, the flywheel at rest in the seed it leaves), not that
+    // branch of the code.
+    const Params p = from({"AR=5", "WLOAD=170", "integrator=2"});
+    const Result march = kite::simulate(p, Method::converged);
+    REQUIRE(march.status == Status::converged);
+    OrbitSeed seed;
+    const Result cold = kite::simulate(p, Method::orbit, nullptr, nullptr, &seed);
+    REQUIRE(cold.status == Status::converged);
+    REQUIRE(seed.valid());
+    CHECK(seed.z[3] == 0.0);  // the orbit's flywheel is at rest at the minimum
+    check_agree(cold, march, {"cp", "period_s", "flywheel_mean_radps"}, 1e-6);
+    OrbitSeed across = seed;
+    across.z = {-0.5811495838, 1.281854826, 2.92538573, 6.511852843e-10, 0.1743162971, -0.3490658504};
+    OrbitSeed out;
+    const Result r = kite::simulate(p, Method::orbit, nullptr, &across, &out);
+    INFO(r.message);
+    REQUIRE(r.status == Status::converged);
+    check_agree(r, march, {"cp", "period_s", "flywheel_mean_radps"}, 1e-6);
+    CHECK(out.z[3] == 0.0);
+}
+
 TEST_CASE("An unstable orbit is reported as unstable_orbit, with its multiplier") {
     // Found among the random designs of test_properties: no profile drag, a low span
     // efficiency and a light, long arm. Newton's method converges on a periodic orbit whose

@@ -573,7 +573,11 @@ constexpr double kTrustFirst = 0.25;
 constexpr double kTrustMin = 0.05;
 constexpr double kTrustMax = 1.0;
 // The orbit method's coarse phase: its integration tolerance, and the estimated distance
-// from the coarse orbit at which it hands over to ode_rtol.
+// from the coarse orbit at which it hands over to ode_rtol. (With the 0.2 s longest step,
+// 1e-3 takes 4 % fewer right-hand sides over the bench than 1e-4 at the median and 11 %
+// on average, but its coarse map is rough enough for Newton to wander: 15 iterations on
+// a test design that takes 8, and a stable fixed point on the design whose only orbit
+// found at 1e-4 is unstable.)
 constexpr double kCoarseTol = 1e-4;
 constexpr double kCoarseSwitch = 1e-5;
 constexpr int kRefreshes = 3;
@@ -681,7 +685,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
     };
 
     // A cold start far from the orbit first converges on the map integrated at a coarse
-    // tolerance (a cycle costs about 60 % as much), Jacobian included; the last few
+    // tolerance (a cycle costs about half as much), Jacobian included; the last few
     // iterations then run at ode_rtol. Inexact Newton: the coarse phase only has to bring
     // z close, so its integration error does not reach the answer. The start-up transient
     // to the first minimum runs at the coarse tolerance too (3 % of the bench's right-hand
@@ -780,7 +784,22 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
             r = c.z1 - z;
             continue;
         }
-        if (!coarse && residual <= p.orbit_rtol) break;
+        if (!coarse && residual <= p.orbit_rtol) {
+            // The map jumps where the flywheel comes to rest: a cycle from a flywheel that
+            // still turns at the minimum, however slowly, starts with the clutch free,
+            // and one from a flywheel at rest starts caught by the clutch (section_of
+            // reads 0 then). A cycle that ends caught at rest from a z whose flywheel
+            // turns is within the tolerance of z only across that jump, not at an orbit
+            // (one paper-study point at a coarse tolerance of 1e-3: omegaF 6.5e-10 rad/s,
+            // cp 2.3e-5 off): the iteration goes on from the flywheel at rest.
+            if (c.z1[3] == 0.0 && z[3] != 0.0) {
+                z[3] = 0.0;
+                if (auto bad = return_map(m, in, budget, z, c, true)) return march(iterations, bad->message, true);
+                r = c.z1 - z;
+                continue;
+            }
+            break;
+        }
         if (iterations >= max_iter || !std::isfinite(residual)) {
             if (use_warm && !retry) return cold(budget.total(in));
             return march(iterations,
