@@ -791,8 +791,9 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
             // reads 0 then). A cycle that ends caught at rest from a z whose flywheel
             // turns is within the tolerance of z only across that jump, not at an orbit
             // (one paper-study point at a coarse tolerance of 1e-3: omegaF 6.5e-10 rad/s,
-            // cp 2.3e-5 off): the iteration goes on from the flywheel at rest.
-            if (c.z1[3] == 0.0 && z[3] != 0.0) {
+            // cp 2.3e-5 off): the iteration goes on from the flywheel at rest. (A z with
+            // omegaF below 0 is placed at rest already: its cycle is the one from 0.)
+            if (c.z1[3] == 0.0 && z[3] > 0.0) {
                 z[3] = 0.0;
                 if (auto bad = return_map(m, in, budget, z, c, true)) return march(iterations, bad->message, true);
                 r = c.z1 - z;
