@@ -83,6 +83,9 @@ struct Model {
     double weight_moment; // (RD/2) WDB - (RA/2) WBA - WCTR RCTR, times cos(theta) in Eq. 10
     double spring;      // K RC^2: spring moment per radian, x = RC (theta - theta_K0)
     double half_rho_A;  // 0.5 rho AK
+    // Reciprocals, so that the right-hand side multiplies instead of dividing.
+    double inv_mK, inv_Lt, inv_z0, inv_tAOA;
+    double idle_flywheel_decel;  // WLOAD RF / IF, Eq. 16
 
     explicit Model(const Params& params)
         : p(params),
@@ -96,20 +99,25 @@ struct Model {
           load_torque(params.WLOAD * params.RF),
           weight_moment(0.5 * params.RD * params.WDB - 0.5 * params.RA * params.WBA - params.WCTR * params.RCTR),
           spring(params.K * params.RC * params.RC),
-          half_rho_A(0.5 * params.rho * params.AK) {}
+          half_rho_A(0.5 * params.rho * params.AK),
+          inv_mK(1.0 / mK),
+          inv_Lt(1.0 / params.Lt),
+          inv_z0(1.0 / params.z0),
+          inv_tAOA(params.tAOA > 0.0 ? 1.0 / params.tAOA : 0.0),  // tAOA = 0: a step, never interpolated
+          idle_flywheel_decel(load_torque / params.IF) {}
 
     // Geometric angle of attack `s` seconds after the current shift started: linear over
     // tAOA from ramp_from to ramp_to, then constant. The ramp's ends are stop times of
     // the integrator, so no step straddles the kink.
     double alpha(const Mode& m, double s) const {
         if (s >= p.tAOA) return m.ramp_to;
-        return m.ramp_from + (m.ramp_to - m.ramp_from) * (s / p.tAOA);
+        return m.ramp_from + (m.ramp_to - m.ramp_from) * (s * inv_tAOA);
     }
 
     // Wind at height z (Eq. 2), zero at and below the ground.
     // (z/z0)^(1/7) as exp(log(z/z0)/7): cheaper than pow, and within 3e-16 of it (relative,
     // measured for z/z0 from 1 to 1000); the right-hand side evaluates it at every stage.
-    double wind(double z) const { return z > 0.0 ? p.V0 * std::exp(std::log(z / p.z0) * (1.0 / 7.0)) : 0.0; }
+    double wind(double z) const { return z > 0.0 ? p.V0 * std::exp(std::log(z * inv_z0) * (1.0 / 7.0)) : 0.0; }
 };
 
 // What the right-hand side computes on the way, for events, metrics and traces.
@@ -156,8 +164,9 @@ inline Aux evaluate(const Model& m, const Mode& mode, double t_ramp, const State
     const double wz = -a.VKz;        // relative wind, vertical
     a.VR = std::sqrt(wx * wx + wz * wz);
     a.gamma = std::atan2(a.VKz, wx);
-    const double c_g = a.VR > 0.0 ? wx / a.VR : 1.0;
-    const double s_g = a.VR > 0.0 ? a.VKz / a.VR : 0.0;
+    const double inv_VR = a.VR > 0.0 ? 1.0 / a.VR : 0.0;
+    const double c_g = a.VR > 0.0 ? wx * inv_VR : 1.0;
+    const double s_g = a.VKz * inv_VR;
 
     // Aerodynamics (Eqs. 5-8).
     a.alpha = m.alpha(mode, t_ramp);
@@ -171,8 +180,8 @@ inline Aux evaluate(const Model& m, const Mode& mode, double t_ramp, const State
     // Kite normal to the tether (Eq. 3) and the tension along it (Eq. 4), with V1A = 0.
     const double s_pg = s_ph * c_g + c_ph * s_g;  // sin(phi + gamma)
     const double c_pg = c_ph * c_g - s_ph * s_g;  // cos(phi + gamma)
-    const double dv2a = (-a.FDK * s_pg + a.FLK * c_pg - p.WK * c_ph) / m.mK;
-    a.Ft = a.FDK * c_pg + a.FLK * s_pg - p.WK * s_ph + m.mK * v2a * v2a / p.Lt;
+    const double dv2a = (-a.FDK * s_pg + a.FLK * c_pg - p.WK * c_ph) * m.inv_mK;
+    a.Ft = a.FDK * c_pg + a.FLK * s_pg - p.WK * s_ph + m.mK * v2a * v2a * m.inv_Lt;
 
     // Moment about B (Eq. 10) without the chain force.
     a.M = a.Ft * p.RA * s_pt - m.spring * (th - p.theta_K0) + m.weight_moment * c_th;
@@ -193,13 +202,13 @@ inline Aux evaluate(const Model& m, const Mode& mode, double t_ramp, const State
     } else {
         // Idle: IAD domega/dt = M; IF domegaF/dt = -WLOAD RF (Eq. 16) until the flywheel stops.
         dom = a.M * m.inv_I_idle;
-        domf = mode.flywheel_held ? 0.0 : -m.load_torque / p.IF;
+        domf = mode.flywheel_held ? 0.0 : -m.idle_flywheel_decel;
         a.FC = 0.0;
     }
 
     dx[TH] = om;
     dx[OM] = dom;
-    dx[PHI] = v2a / p.Lt;  // Eq. 9
+    dx[PHI] = v2a * m.inv_Lt;  // Eq. 9
     dx[V2A] = dv2a;
     dx[OMF] = domf;
     dx[Q_OMF] = x[OMF];
