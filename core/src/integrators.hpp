@@ -91,11 +91,11 @@ public:
 
     // Interior samples of each step, for the extremes of a reported cycle (peak tension,
     // arm angles, ...), which would otherwise be sampled only at the step ends: with the
-    // adaptive integrator those are up to 0.2 s apart (kMaxStep), and a peak between two of them is
-    // cut off. `interior_samples` (at most kMaxInterior) is what the caller asks of each
-    // step; the last step leaves `n_interior` states on its dense output and their
-    // auxiliary quantities, evaluated in the mode the step ran in. RK4 leaves none: its
-    // fixed step (dt) is already short.
+    // adaptive integrator those are up to 0.2 s apart (kMaxStep), and a peak between two
+    // of them is cut off. `interior_samples` (at most kMaxInterior) is what the caller
+    // asks of each step; the last step leaves `n_interior` states on its dense output and
+    // their auxiliary quantities, evaluated in the mode the step ran in. RK4 leaves none:
+    // its fixed step (dt) is already short.
     static constexpr int kMaxInterior = 3;
     int interior_samples = 0;
     int n_interior = 0;
