@@ -137,16 +137,22 @@ const ParamInfo* find_param(std::string_view name) {
 }
 
 std::vector<std::string> close_matches(std::string_view name) {
+    std::vector<std::string_view> names;
+    for (const auto& info : kRegistry) names.push_back(info.name);
+    return close_matches(name, names);
+}
+
+std::vector<std::string> close_matches(std::string_view name, std::span<const std::string_view> candidates) {
     const std::string key = lower(name);
     std::vector<std::pair<std::size_t, std::string>> scored;
-    for (const auto& info : kRegistry) {
-        const std::string cand = lower(info.name);
+    for (const auto candidate : candidates) {
+        const std::string cand = lower(candidate);
         std::size_t d = edit_distance(key, cand);
         // A name that contains the other (WLOAD for "LOAD") is as close as one typo.
         if (d > 1 && key.size() >= 2 && (cand.find(key) != std::string::npos || key.find(cand) != std::string::npos))
             d = 1;
         const std::size_t limit = std::max<std::size_t>(1, std::min<std::size_t>(3, key.size() / 3 + 1));
-        if (d <= limit) scored.emplace_back(d, std::string(info.name));
+        if (d <= limit) scored.emplace_back(d, std::string(candidate));
     }
     std::stable_sort(scored.begin(), scored.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
     std::vector<std::string> out;

@@ -175,7 +175,9 @@ Constraint read_constraint(const Reader& r, const json& j, const std::string& ke
     const auto& names = metric_names();
     if (std::find(names.begin(), names.end(), c.metric) == names.end()) {
         std::vector<std::string> all(names.begin(), names.end());
-        r.fail(key, "'" + text + "': unknown metric '" + c.metric + "'; allowed: " + join(all));
+        const auto near = close_matches(c.metric, names);
+        r.fail(key, "'" + text + "': unknown metric '" + c.metric + "'" +
+                        (near.empty() ? std::string() : "; did you mean " + join(near) + "?") + "; allowed: " + join(all));
     }
     double v = 0.0;
     const auto [ptr, ec] = std::from_chars(bound.data(), bound.data() + bound.size(), v);

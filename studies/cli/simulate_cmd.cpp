@@ -18,9 +18,9 @@ std::string statuses_and_metrics_text() {
         text += " " + std::string(status_name(static_cast<Status>(s)));
     text += " (completed: the paper method ran to its end).\nMetrics on success:";
     for (const auto name : metric_names()) text += " " + std::string(name);
-    text += "\norbit_residual comes with the converged and orbit methods, orbit_iterations and orbit_multiplier\n"
-            "with the orbit method only. A metric that was not computed is absent; a failed run reports only\n"
-            "simulated_s (and the orbit_ metrics when it has them).";
+    text += "\norbit_residual, orbit_iterations and orbit_multiplier come with the converged and orbit methods.\n"
+            "A metric that was not computed is absent; a failed run reports only simulated_s and\n"
+            "rhs_evaluations (and the orbit_ metrics when it has them).";
     return text;
 }
 

@@ -172,7 +172,7 @@ Command add_sweep(CLI::App& parent) {
         ->required();
     app->add_option("--threads", o->threads, "Worker threads; 0 (default) uses one per core.")
         ->type_name("N")
-        ->check(CLI::NonNegativeNumber);
+        ->check(CLI::Range(0, 1024));
     app->add_option("--output", o->output,
                     "Result grid file (default NAME.grid.json in the current directory, NAME from the study). "
                     "The CSV goes beside it (x.json -> x.csv), the checkpoint to OUTPUT.checkpoint.")

@@ -115,6 +115,8 @@ std::span<const ParamInfo> registry();
 const ParamInfo* find_param(std::string_view name);
 // Registry names close to `name` (edit distance, case-insensitive), best first.
 std::vector<std::string> close_matches(std::string_view name);
+// The same among any list of names (metric names, for example).
+std::vector<std::string> close_matches(std::string_view name, std::span<const std::string_view> candidates);
 // "(0, 1000]" style text of a parameter's range.
 std::string range_text(const ParamInfo& info);
 
