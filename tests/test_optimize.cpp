@@ -360,7 +360,7 @@ TEST_CASE("kite optimize writes the documented output and exits 2 on a bad study
         {R"({"variables": [{"name": "WLOAD", "lower": 60, "upper": 140}], "objective": "cp", "constraints": ["tension_N >= 0"], "local": {"algorithm": "LN_BOBYQA"}})",
          "constraints[0]: 'tension_N >= 0': unknown metric 'tension_N'; allowed: power_W, cp,"},
         {R"({"variables": [{"name": "WLOAD", "lower": 60, "upper": 140}], "objective": "cp", "constraints": ["tension_mim_N >= 0"], "local": {"algorithm": "LN_BOBYQA"}})",
-         "constraints[0]: 'tension_mim_N >= 0': unknown metric 'tension_mim_N'; did you mean tension_min_N, tension_max_N?; allowed: power_W, cp,"}};
+         "constraints[0]: 'tension_mim_N >= 0': unknown metric 'tension_mim_N' (did you mean tension_min_N, tension_max_N?); allowed: power_W, cp,"}};
     for (const auto& [text, says] : bad_cases) {
         std::ofstream(d / "bad2.json") << text;
         const Run b = kite_cli("optimize bad2.json --output bad2_out.json", d);

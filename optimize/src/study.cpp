@@ -177,7 +177,7 @@ Constraint read_constraint(const Reader& r, const json& j, const std::string& ke
         std::vector<std::string> all(names.begin(), names.end());
         const auto near = close_matches(c.metric, names);
         r.fail(key, "'" + text + "': unknown metric '" + c.metric + "'" +
-                        (near.empty() ? std::string() : "; did you mean " + join(near) + "?") + "; allowed: " + join(all));
+                        (near.empty() ? std::string() : " (did you mean " + join(near) + "?)") + "; allowed: " + join(all));
     }
     double v = 0.0;
     const auto [ptr, ec] = std::from_chars(bound.data(), bound.data() + bound.size(), v);
