@@ -271,6 +271,39 @@ TEST_CASE("A load the arm cannot lift at once holds it at its lowest point until
     CHECK(trace[k + 20].omegaF == Approx(kite::gear_ratio(p) * trace[k + 20].omega));
 }
 
+TEST_CASE("A dip of the arm at the start of a run is not taken for an arm at rest") {
+    // A design of the property test's random draw: the arm starts at -25 deg moving down
+    // at 0.0044 rad/s, and the kite's pull turns it within 0.33 ms, 0.7 microradians
+    // lower. Every method took that first minimum, with no swing before it, for the arm
+    // at rest (no_oscillation); the arm then swings, with a period of 6.8 s.
+    const std::vector<const char*> dip{"e0=1",
+                                       "WBA=146.59123198281287",
+                                       "IAD=248.80887529366566",
+                                       "RFG=0.013538879985796693",
+                                       "WLOAD=57.29524963946759",
+                                       "alpha_asc=10.804742108947764",
+                                       "tAOA=0.14019175357065097",
+                                       "omega0=-0.004375962178077786"};
+    const Result paper = kite::simulate(from(dip), Method::paper);
+    const Result march = kite::simulate(from(dip), Method::converged);
+    const Result orbit = kite::simulate(from(dip), Method::orbit);
+    INFO("paper: " << paper.message << "; converged: " << march.message << "; orbit: " << orbit.message);
+    CHECK(paper.status == Status::completed);
+    REQUIRE(march.status == Status::converged);
+    REQUIRE(orbit.status == Status::converged);
+    check_agree(orbit, march, {"cp", "period_s", "flywheel_mean_radps"}, 1e-6);
+    CHECK(metric(orbit, "period_s") > 6.0);
+
+    // An arm that does come to rest is still reported so: a spring far too stiff for the
+    // kite to swing the arm against.
+    for (const Method method : {Method::paper, Method::converged, Method::orbit}) {
+        const Result rest = kite::simulate(from({"K=1e6"}), method);
+        INFO(kite::method_name(method) << ": " << rest.message);
+        CHECK(rest.status == Status::no_oscillation);
+        CHECK_THAT(rest.message, Catch::Contains("came to rest"));
+    }
+}
+
 TEST_CASE("Extremes of the reported cycle are sampled inside the adaptive steps") {
     // The optimum that design_v6 found when extremes were sampled only at the step ends
     // (up to 0.1 s apart): it put the peak tension at 4999.7 N, inside the 5000 N limit,

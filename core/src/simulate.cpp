@@ -233,11 +233,13 @@ std::optional<Failure> check_state(const StepperBase& in) {
 }
 
 // Steps until the arm passes its next minimum (EV_ARM_MIN fired), recording each step if
-// `rec` is given. Returns a failure, or nullopt at the minimum.
+// `rec` is given. Returns a failure, or nullopt at the minimum. `from_start`: the run
+// starts here from its initial state (the start-up transient's first swing).
 template <class In>
-std::optional<Failure> to_next_minimum(In& in, double t_limit, Recorder* rec) {
+std::optional<Failure> to_next_minimum(In& in, double t_limit, Recorder* rec, bool from_start = false) {
     const double t_enter = in.t();
     double th_max = in.x[TH];
+    bool dip = !from_start;  // whether a minimum without a swing before it ends the run
     for (;;) {
         if (in.t() >= t_limit)
             return Failure{Status::not_converged, "the time limit t_max was reached"};
@@ -260,12 +262,20 @@ std::optional<Failure> to_next_minimum(In& in, double t_limit, Recorder* rec) {
         if (rec) rec->sample(in);
         th_max = std::max(th_max, in.x[TH]);
         if (fired & bit(EV_ARM_MIN)) {
+            if (th_max - in.x[TH] >= kMinSwing) return std::nullopt;
             // A minimum without a swing before it is the arm at rest, where omega crosses
-            // zero only by rounding: an equilibrium, not a cycle.
-            if (th_max - in.x[TH] < kMinSwing)
+            // zero only by rounding (an equilibrium, not a cycle), or the arm caught at
+            // rest by the clutch. At the start of a run it may also be a dip: the arm,
+            // released at rest or moving down, sinks by a fraction of a microradian before
+            // the kite's pull turns it, and swings from there (5 of 2,000 designs drawn as
+            // the property test draws them: 3 with an orbit, 2 that leave the valid range).
+            // So the first such minimum of a run is passed; a second one with no swing
+            // between is rest.
+            if (dip)
                 return Failure{Status::no_oscillation, "the arm came to rest at " + fmt(in.x[TH] / deg) +
                                                            " deg (t = " + fmt(in.t()) + " s)"};
-            return std::nullopt;
+            dip = true;
+            th_max = in.x[TH];
         }
     }
 }
@@ -403,7 +413,7 @@ Result run_converged(const Model& m, In& in, std::vector<TraceRow>* trace, bool 
                      OrbitSeed* out, Handover* handover = nullptr) {
     const Params& p = m.p;
     if (!at_minimum)
-        if (auto bad = to_next_minimum(in, budget.limit(p), nullptr)) return fail(*bad, budget.total(in));
+        if (auto bad = to_next_minimum(in, budget.limit(p), nullptr, true)) return fail(*bad, budget.total(in));
     reset_integrals(in.x);
     State prev = in.x;
     Clock t_prev = in.clock;
@@ -488,8 +498,10 @@ template <class In>
 Result run_paper(const Model& m, In& in, std::vector<TraceRow>* trace) {
     const Params& p = m.p;
     // Discard t_discard seconds, then start at the next arm minimum.
+    bool first = true;
     do {
-        if (auto bad = to_next_minimum(in, p.t_max, nullptr)) return fail(*bad, in.t());
+        if (auto bad = to_next_minimum(in, p.t_max, nullptr, first)) return fail(*bad, in.t());
+        first = false;
     } while (in.t() < p.t_discard);
     reset_integrals(in.x);
     Recorder rec{&m, trace};
@@ -706,14 +718,15 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         if (auto bad = check_state(in)) return fail(*bad, 0.0);
         if (coarse) set_coarse();
         bool transient_coarse = coarse;
-        if (auto bad = to_next_minimum(in, budget.limit(p), nullptr)) {
+        if (auto bad = to_next_minimum(in, budget.limit(p), nullptr, true)) {
             if (!transient_coarse) return fail(*bad, budget.total(in));
             // Again at ode_rtol, as the converged method runs it: its outcome is the answer.
             transient_coarse = false;
             in.set_tolerances(p.ode_rtol, p.ode_atol);
             budget.spent += in.t();
             in.start();
-            if (auto again = to_next_minimum(in, budget.limit(p), nullptr)) return fail(*again, budget.total(in));
+            if (auto again = to_next_minimum(in, budget.limit(p), nullptr, true))
+                return fail(*again, budget.total(in));
         }
         reset_integrals(in.x);
         if (!in.in_section_mode())
