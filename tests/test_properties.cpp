@@ -36,7 +36,7 @@ kite::Params random_design(std::mt19937_64& rng) {
 
 }  // namespace
 
-TEST_CASE("Invariants over 300 seeded random designs") {
+TEST_CASE("Invariants over 300 seeded random designs where the march agrees with the orbit method") {
     std::mt19937_64 rng(20261213);
     std::vector<kite::Params> designs;
     int rejected = 0;
@@ -53,6 +53,14 @@ TEST_CASE("Invariants over 300 seeded random designs") {
     std::vector<kite::BatchItem> out(designs.size());
     kite::evaluate_all(designs, kite::Method::orbit, 0,
                        [&](std::size_t i, const kite::BatchItem& r) { out[i] = r; });
+    // The same designs marched by the converged method with the orbit method's
+    // integrator, so that the two differ only in how they find the orbit.
+    std::vector<kite::Params> marched = designs;
+    for (auto& p : marched) p.integrator = 2;
+    std::vector<kite::BatchItem> march(designs.size());
+    kite::evaluate_all(marched, kite::Method::converged, 0,
+                       [&](std::size_t i, const kite::BatchItem& r) { march[i] = r; });
+    int both = 0;
     std::map<std::string, int> counts;
     for (std::size_t i = 0; i < designs.size(); ++i) {
         const auto& r = out[i];
@@ -61,6 +69,22 @@ TEST_CASE("Invariants over 300 seeded random designs") {
         for (const auto& [name, value] : r.metrics.items()) {
             INFO(name);
             CHECK(std::isfinite(value));
+        }
+        const auto& mr = march[i];
+        INFO("converged method: " << mr.status << " " << mr.message);
+        if (mr.status == "converged") {
+            // Where the march converges, Newton finds the same orbit (the 1e-6).
+            REQUIRE(r.status == "converged");
+            ++both;
+            for (const char* name : {"cp", "period_s", "flywheel_mean_radps"}) {
+                const double a = *r.metrics.get(name), b = *mr.metrics.get(name);
+                INFO(name << ": orbit " << a << ", converged " << b);
+                CHECK(std::abs(a - b) <= 1e-6 * std::abs(b));
+            }
+        } else if (r.ok) {
+            // An orbit the march does not reach within t_max (a slow contraction or a long
+            // period), never one where the march fails otherwise.
+            CHECK(mr.status == "not_converged");
         }
         if (r.ok) {
             CHECK(r.status == "converged");
@@ -81,5 +105,6 @@ TEST_CASE("Invariants over 300 seeded random designs") {
     for (const auto& [k, v] : counts) tally += k + " " + std::to_string(v) + ", ";
     WARN("statuses over 300 random designs (" << rejected << " rejected as input errors): " << tally);
     CHECK(counts["converged"] >= 50);  // the sample reaches real orbits, not only failures
+    CHECK(both >= 50);
 }
 
