@@ -215,6 +215,31 @@ TEST_CASE("Where Newton fails from rest, the fallback march hands the orbit back
     }
 }
 
+TEST_CASE("The fallback march has the whole of t_max as a converged run from rest has") {
+    // A design of the property test's random draw: an arm of 74 m, a period of 117 s.
+    // Newton's iterations use up t_max = 2000 s without a step that stays in the section
+    // mode; the march from rest then needs 945 s. When Newton's time counted against
+    // t_max, the orbit method ended not_converged where the converged method converges.
+    const std::vector<const char*> sets{"alpha_L0=-4.369093330398749", "Lt=387.0931125251819",
+                                        "RA=73.87308069173608",         "RCTR=2.776730824738836",
+                                        "WBA=104.39026390934153",       "WCTR=284.37346587769923",
+                                        "IAD=26723.774456682386",       "RFG=0.6576216723566987",
+                                        "theta0=-36.82559531767392",    "V2A0=-0.3608938796754084",
+                                        "omegaF0=6996.628852115977"};
+    std::vector<const char*> dopri = sets;
+    dopri.push_back("integrator=2");
+    const Params p = from(sets);
+    const Result orbit = kite::simulate(p, Method::orbit);
+    const Result march = kite::simulate(from(dopri), Method::converged);
+    INFO("orbit: " << orbit.message << "; converged: " << march.message);
+    REQUIRE(march.status == Status::converged);
+    REQUIRE(orbit.status == Status::converged);
+    // The answer is the march's own.
+    check_agree(orbit, march, {"cp", "period_s", "flywheel_mean_radps"}, 1e-12);
+    CHECK(metric(orbit, "simulated_s") > p.t_max);
+    CHECK(metric(orbit, "simulated_s") > metric(march, "simulated_s"));
+}
+
 TEST_CASE("A second attempt of Newton's method that fails leaves the march to go on") {
     // With orbit_max_iter = 1, Newton fails from the cold start on the baseline and again
     // from the march's state (one step from an estimated distance of 1e-2 does not reach
@@ -521,8 +546,8 @@ TEST_CASE("An orbit that does not exist is reported as such, never as converged"
         {{"WCTR=0"}, Status::kite_out_of_range},        // the arm stays up, the depowered kite sinks
         {{"WLOAD=1000"}, Status::no_oscillation},       // the load holds the arm at its lowest point
         // Held for good mid-stroke after about a minute. Newton's trial cycles from the
-        // first minimum fall into that hold; cut off at 3 periods each, they leave the
-        // march enough of t_max to end as `converged` does (run out, they used it up).
+        // first minimum fall into that hold (each cut off at 3 periods); the fallback
+        // march then ends as `converged` does.
         {{"V0=5.2885032785870418", "WLOAD=255.53602088001611", "WCTR=356.21590056244179", "AK=19.58426637948326",
           "WK=43.085386034863177", "alpha_asc=34.922038499835246", "alpha_dsc=-36.162327267087633",
           "theta_asc=-22.868484385837348", "theta_dsc=24.807684668699117", "tAOA=0.26761025802293786"},

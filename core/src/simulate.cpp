@@ -387,12 +387,18 @@ OrbitSeed make_seed(const Vec4& z, double period, const Mat4* J) {
     return s;
 }
 
-// Time already simulated before the integrator's clock last restarted, so that t_max
-// and simulated_s count the whole evaluation.
+// Time already simulated before the integrator's clock last restarted, so that
+// simulated_s counts the whole evaluation, and how much of it t_max does not count: a
+// march that starts again from rest (the orbit method's fallback, a converged run whose
+// warm start led nowhere) has the whole of t_max, as a converged run from rest has, so
+// that its outcome is that run's own.
 struct Budget {
     double spent = 0.0;
+    double uncharged = 0.0;
     double total(const StepperBase& in) const { return spent + in.t(); }
-    double limit(const Params& p) const { return p.t_max - spent; }
+    double limit(const Params& p) const { return p.t_max - (spent - uncharged); }
+    // The work so far no longer counts against t_max.
+    void waive() { uncharged = spent; }
 };
 
 // A march that may hand the orbit back to Newton's method (the orbit method's fallback):
@@ -612,6 +618,7 @@ constexpr int kRetryMaxIter = 10;
 // start nor to marching); it fails instead, and the march goes on.
 struct Retry {
     double spent = 0.0;
+    double uncharged = 0.0;  // of which t_max does not count (the march's Budget)
 };
 
 template <class In>
@@ -619,7 +626,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
                  const Retry* retry = nullptr) {
     const Params& p = m.p;
     Budget budget;
-    if (retry) budget.spent = retry->spent;
+    if (retry) budget = Budget{retry->spent, retry->uncharged};
     // Relative step of the forward differences: large against the integrator's error
     // (ode_rtol), small against the map's curvature.
     const double fd_step = std::clamp(std::sqrt(p.ode_rtol) * 1e-1, 1e-7, 1e-4);
@@ -660,6 +667,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
             budget.spent += in.t();
             in.start();
         }
+        budget.waive();
         Handover handover{kHandoverDistance};
         Result r = run_converged(m, in, trace, !from_start, budget, out, &handover);
         const int marched = handover.cycles;
@@ -669,7 +677,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
             if (seed.valid()) {
                 In attempt(in);
                 const std::size_t trace_size = trace ? trace->size() : 0;
-                const Retry second{budget.spent};
+                const Retry second{budget.spent, budget.uncharged};
                 Result rr = run_orbit(m, attempt, trace, &seed, out, &second);
                 // The attempt's work counts, whatever its outcome.
                 in.steps_taken = attempt.steps_taken;
@@ -682,7 +690,10 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
                     return rr;
                 }
                 if (trace) trace->resize(trace_size);
-                budget.spent = rr.metrics.get("simulated_s").value_or(budget.total(in)) - in.t();
+                // The attempt's time is the march's cost, not the march's own time.
+                const double spent = rr.metrics.get("simulated_s").value_or(budget.total(in)) - in.t();
+                budget.uncharged += spent - budget.spent;
+                budget.spent = spent;
                 second_failed = "; a second attempt of Newton's method, from the state the march reached in " +
                                 std::to_string(marched) + " cycles, failed: " + rr.message;
             }
@@ -935,6 +946,7 @@ Result run_method(const Model& m, In& in, Method method, std::vector<TraceRow>* 
         }
         if (trace) trace->resize(trace_start);
         budget.spent += in.t();  // the seed led nowhere: start again from rest
+        budget.waive();
     }
     in.start();
     if (auto bad = check_state(in)) return fail(*bad, budget.total(in));
