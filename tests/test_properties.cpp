@@ -73,7 +73,8 @@ TEST_CASE("Invariants over 300 seeded random designs where the march agrees with
         const auto& mr = march[i];
         INFO("converged method: " << mr.status << " " << mr.message);
         if (mr.status == "converged") {
-            // Where the march converges, Newton finds the same orbit (the issue's 1e-6).
+            // Where the march converges, the orbit method finds the same orbit, to the 1e-6
+            // it promises.
             REQUIRE(r.status == "converged");
             ++both;
             for (const char* name : {"cp", "period_s", "flywheel_mean_radps"}) {
