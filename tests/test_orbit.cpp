@@ -384,6 +384,35 @@ TEST_CASE("Either integrator serves either method") {
     CHECK(!kite::parse_integrator("euler").has_value());
 }
 
+TEST_CASE("A fixed step that blows up is reported as solver_failed and not as the kite reaching the ground") {
+    // A design of the property test's random draw: dense air (rho = 6.4 kg/m^3) and a kite
+    // released at V2A0 = -64 m/s make the kite's equation stiff. RK4 at dt = 2 ms blows up
+    // in its second step (the tether angle to 5e33 deg), which read as the kite reaching
+    // the ground; at dt = 0.5 ms it converges, on the orbit the adaptive integrator finds.
+    const std::vector<const char*> stiff{"CD0=0.1334059940666725",    "Lt=515.3483096785816",
+                                         "V0=4.447371760494363",      "z0=5.308902550893432",
+                                         "rho=6.374769729773741",     "g=7.26861031694364",
+                                         "RD=2.8033194680716256",     "WBA=174.32004000670588",
+                                         "theta_K0=-0.2979300790456725", "IAD=343.74981017434163",
+                                         "RFG=9.926457607955168",     "alpha_asc=6.101372971721787",
+                                         "theta_asc=-5.520548485669668", "V2A0=-63.87042646749213"};
+    for (const Method method : {Method::paper, Method::converged}) {
+        const Result r = kite::simulate(from(stiff), method);
+        INFO(kite::method_name(method) << ": " << r.message);
+        CHECK(r.status == Status::solver_failed);
+        CHECK_THAT(r.message, Catch::Contains("diverged") && Catch::Contains("smaller dt"));
+        CHECK_FALSE(r.metrics.get("cp").has_value());
+    }
+    std::vector<const char*> fine = stiff;
+    fine.push_back("dt=5e-4");
+    const Result march = kite::simulate(from(fine), Method::converged);
+    const Result orbit = kite::simulate(from(stiff), Method::orbit);
+    INFO("converged at dt = 0.5 ms: " << march.message << "; orbit: " << orbit.message);
+    REQUIRE(march.status == Status::converged);
+    REQUIRE(orbit.status == Status::converged);
+    check_agree(orbit, march, {"cp", "period_s", "flywheel_mean_radps"}, 1e-6);
+}
+
 TEST_CASE("The adaptive integrator's accuracy follows its tolerance") {
     // The converged march with dopri5 at three tolerances against fixed-step RK4 at dt =
     // 1 ms (itself accurate to about 1e-11 in cp, test_simulate): the error shrinks with

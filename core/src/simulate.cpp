@@ -232,6 +232,31 @@ std::optional<Failure> check_state(const StepperBase& in) {
     return std::nullopt;
 }
 
+// A state that left the valid range in a step that moved an angle by more than 1 rad and
+// by more than 10 times what its rate at the step's start gives is the integration blowing
+// up, not the kite reaching the ground or the arm passing vertical: a physical exit
+// crosses the boundary at the speed it had. (RK4 at dt = 2 ms on stiff designs: on 34 of
+// 2,000 random designs it ended so, at tether angles of up to 4e60 deg, and the adaptive
+// integrator converges on 7 of them.)
+template <class In>
+std::optional<Failure> diverged(const In& in, double th0, double ph0, double dth0, double dph0, double h) {
+    const auto jumped = [h](double a0, double a1, double rate) {
+        const double d = std::abs(a1 - a0);
+        return d > 1.0 && d > 10.0 * std::abs(rate) * h;
+    };
+    const char* angle = jumped(ph0, in.x[PHI], dph0) ? "tether" : jumped(th0, in.x[TH], dth0) ? "arm" : nullptr;
+    if (!angle) return std::nullopt;
+    const bool tether = angle[0] == 't';
+    const std::string hint = In::kAdaptive
+                                 ? "the adaptive step did not hold it: a smaller ode_rtol may integrate it"
+                                 : "RK4's fixed step is unstable for this design: a smaller dt, or integrator=2 "
+                                   "(dopri5, adaptive), may integrate it";
+    return Failure{Status::solver_failed, "the integration diverged at t = " + fmt(in.t()) + " s: the " + angle +
+                                              " angle jumped from " + fmt((tether ? ph0 : th0) / deg) + " to " +
+                                              fmt((tether ? in.x[PHI] : in.x[TH]) / deg) + " deg in one step of " +
+                                              fmt(h) + " s (" + hint + ")"};
+}
+
 // Steps until the arm passes its next minimum (EV_ARM_MIN fired), recording each step if
 // `rec` is given. Returns a failure, or nullopt at the minimum. `from_start`: the run
 // starts here from its initial state (the start-up transient's first swing).
@@ -253,8 +278,14 @@ std::optional<Failure> to_next_minimum(In& in, double t_limit, Recorder* rec, bo
             return Failure{Status::no_oscillation, "the arm reached no new minimum within " +
                                                        fmt(kNoOscillationSeconds) + " s (t = " + fmt(in.t()) + " s)"};
         }
+        const double th0 = in.x[TH], ph0 = in.x[PHI], dth0 = in.f[TH], dph0 = in.f[PHI], t0 = in.t();
         const EventMask fired = in.step(t_limit);
-        if (auto bad = check_state(in)) return bad;
+        if (auto bad = check_state(in)) {
+            const bool left = bad->status == Status::kite_out_of_range || bad->status == Status::arm_out_of_range;
+            if (left)
+                if (auto blown = diverged(in, th0, ph0, dth0, dph0, in.t() - t0)) return blown;
+            return bad;
+        }
         if (++in.steps_taken > in.max_steps)
             return Failure{Status::not_converged, "the step budget max_steps = " + fmt(static_cast<double>(in.max_steps)) +
                                                       " was used up at t = " + fmt(in.t()) +
