@@ -451,7 +451,12 @@ Result run_converged(const Model& m, In& in, std::vector<TraceRow>* trace, bool 
     const Params& p = m.p;
     if (!at_minimum)
         if (auto bad = to_next_minimum(in, budget.limit(p), nullptr, true)) return fail(*bad, budget.total(in));
+    // Each cycle starts the adaptive integrator afresh at its arm minimum, as the orbit
+    // method's return map does, so that the march iterates a map of the state alone;
+    // otherwise the step sizes carried from cycle to cycle keep it from repeating itself
+    // to the orbit tolerance and shift its fixed point by the integration error.
     reset_integrals(in.x);
+    in.restart_at_section();
     State prev = in.x;
     Clock t_prev = in.clock;
     double T_prev = 0.0;
@@ -506,10 +511,12 @@ Result run_converged(const Model& m, In& in, std::vector<TraceRow>* trace, bool 
         t_prev = in.clock;
         T_prev = T;
         reset_integrals(in.x);
+        in.restart_at_section();
     }
 
     // Report the orbit's next whole cycle.
     reset_integrals(in.x);
+    in.restart_at_section();
     const Vec4 z0 = section_of(in);
     const bool seedable = in.in_section_mode();
     Recorder rec{&m, trace};
