@@ -244,16 +244,16 @@ std::optional<Failure> diverged(const In& in, double th0, double ph0, double dth
         const double d = std::abs(a1 - a0);
         return d > 1.0 && d > 10.0 * std::abs(rate) * h;
     };
-    const char* angle = jumped(ph0, in.x[PHI], dph0) ? "tether" : jumped(th0, in.x[TH], dth0) ? "arm" : nullptr;
-    if (!angle) return std::nullopt;
-    const bool tether = angle[0] == 't';
+    const bool tether = jumped(ph0, in.x[PHI], dph0);
+    if (!tether && !jumped(th0, in.x[TH], dth0)) return std::nullopt;
+    const double from = tether ? ph0 : th0, to = tether ? in.x[PHI] : in.x[TH];
     const std::string hint = In::kAdaptive
                                  ? "the adaptive step did not hold it: a smaller ode_rtol may integrate it"
                                  : "RK4's fixed step is unstable for this design: a smaller dt, or integrator=2 "
                                    "(dopri5, adaptive), may integrate it";
-    return Failure{Status::solver_failed, "the integration diverged at t = " + fmt(in.t()) + " s: the " + angle +
-                                              " angle jumped from " + fmt((tether ? ph0 : th0) / deg) + " to " +
-                                              fmt((tether ? in.x[PHI] : in.x[TH]) / deg) + " deg in one step of " +
+    return Failure{Status::solver_failed, "the integration diverged at t = " + fmt(in.t()) + " s: the " +
+                                              std::string(tether ? "tether" : "arm") + " angle jumped from " +
+                                              fmt(from / deg) + " to " + fmt(to / deg) + " deg in one step of " +
                                               fmt(h) + " s (" + hint + ")"};
 }
 
@@ -264,7 +264,7 @@ template <class In>
 std::optional<Failure> to_next_minimum(In& in, double t_limit, Recorder* rec, bool from_start = false) {
     const double t_enter = in.t();
     double th_max = in.x[TH];
-    bool dip = !from_start;  // whether a minimum without a swing before it ends the run
+    bool swingless_is_rest = !from_start;  // whether a minimum with no swing before it ends the run
     for (;;) {
         if (in.t() >= t_limit)
             return Failure{Status::not_converged, "the time limit t_max was reached"};
@@ -302,10 +302,10 @@ std::optional<Failure> to_next_minimum(In& in, double t_limit, Recorder* rec, bo
             // the property test draws them: 3 with an orbit, 2 that leave the valid range).
             // So the first such minimum of a run is passed; a second one with no swing
             // between is rest.
-            if (dip)
+            if (swingless_is_rest)
                 return Failure{Status::no_oscillation, "the arm came to rest at " + fmt(in.x[TH] / deg) +
                                                            " deg (t = " + fmt(in.t()) + " s)"};
-            dip = true;
+            swingless_is_rest = true;
             th_max = in.x[TH];
         }
     }
