@@ -697,7 +697,8 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
     // return map far from the orbit, and a slow march: multipliers of 0.5 to 0.97). The
     // orbit is the one the march approaches, so the answer is still the converged
     // method's to the orbit tolerance. If the attempt fails, the march goes on from where
-    // it stopped, with the attempt's simulated time counted.
+    // it stopped; the attempt's simulated time counts in simulated_s, not against the
+    // march's t_max.
     const auto march = [&](int iterations, const std::string& why, bool from_start) {
         if (retry) return give_up(why);
         in.set_tolerances(p.ode_rtol, p.ode_atol);
