@@ -635,7 +635,7 @@ constexpr double kTrustMax = 1.0;
 // a test design that takes 8, and a stable fixed point on the design whose only orbit
 // found at 1e-4 is unstable.)
 constexpr double kCoarseTol = 1e-4;
-constexpr double kCoarseSwitch = 1e-5;
+constexpr double kCoarseSwitch = 3e-5;
 constexpr int kRefreshes = 3;
 // A Newton step from an estimated distance below this many orbit_rtol is expected to
 // give the reported cycle.
@@ -832,6 +832,9 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
     const int max_iter = retry ? std::min(kRetryMaxIter, static_cast<int>(p.orbit_max_iter))
                                : static_cast<int>(p.orbit_max_iter);
     int iterations = 0, refreshes = 0;
+    // Whether the fine phase still solves with the J the coarse phase converged on,
+    // without Broyden's updates (see the update below).
+    bool keep_J = false;
     double trust = kTrustFirst;
     double residual = kInf;
     Vec4 r = c.z1 - z;
@@ -840,8 +843,12 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         residual = step.allFinite() ? norm(step) : kInf;
         if (coarse && (residual <= kCoarseSwitch || iterations >= max_iter / 2)) {
             // Near the coarse orbit: from here on the map is integrated at ode_rtol, and
-            // only its residual counts for convergence.
+            // only its residual counts for convergence. The coarse phase's last Newton
+            // step is taken without a coarse cycle to check it (the fine map's first
+            // cycle does), and the fine phase starts on the coarse phase's J.
             coarse = false;
+            keep_J = residual <= kCoarseSwitch;
+            if (keep_J) z += step;
             in.set_tolerances(p.ode_rtol, p.ode_atol);
             if (auto bad = return_map(m, in, budget, z, c)) return march(iterations, bad->message, true);
             r = c.z1 - z;
@@ -907,13 +914,26 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         // a plain cycle, a fall to zero. (Measured against a full step's promise, every
         // short step far from the orbit counted as stalled and cost a fresh Jacobian.)
         const double theta = ok ? std::min(1.0, norm(dz) / residual) : 1.0;
-        const bool stalled = norm(cn.z1 - (z + dz)) > (1.0 - 0.1 * theta) * norm(r) && refreshes < kRefreshes;
+        const double r_next = norm(cn.z1 - (z + dz));
+        const bool stalled = r_next > (1.0 - 0.1 * theta) * norm(r) && refreshes < kRefreshes;
         // Good Broyden update in scaled coordinates: J_s += (dG_s - J_s dz_s) dz_s^T / |dz_s|^2.
         // A step far below the integrator's error level carries no information about J,
         // only noise, so the update is skipped then. Steps down to a tenth of the
         // tolerance still teach it: with the fine phase's updates kept (they were skipped
         // below ten times the tolerance), one bench point's fine iterations fall from 9 to
         // 4, and the bench's right-hand sides by 4 %, with the same worst cp error.
+        // After a switch from a converged coarse phase, though, the fine phase keeps that
+        // phase's J for as long as each step at least halves the residual. That J is
+        // accurate but for the omegaF row (on the baseline its eigenvalues are within
+        // 0.006 of a fresh finite-difference J's, yet an entry of that row differs by
+        // 59), and the error it leaves in omegaF after one step is removed by the next
+        // (fine residuals 3.5e-6, 3.1e-7, 6.5e-10). An update along the first fine step
+        // corrects that row along the step alone and spoils the rest (3.5e-6, 3.1e-7,
+        // 3.9e-8, 9.5e-12 with the updates; on one random design the estimated
+        // distance rose from 1.4e-6 to 4.0e-5 and the stall cost a fresh J). Kept for
+        // good, the J fails where the fine phase starts far off: a test design whose
+        // coarse phase did not converge needs the updates.
+        if (!coarse && keep_J && !(r_next <= 0.5 * norm(r))) keep_J = false;
         const Vec4 dzs = dz.cwiseQuotient(scale);
         if (stalled) {
             ++refreshes;
@@ -921,7 +941,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
                 if (use_warm && !retry) return cold(budget.total(in));
                 return march(iterations, "a finite-difference cycle failed: " + bad->message, true);
             }
-        } else if (dzs.cwiseAbs().maxCoeff() > 0.1 * (coarse ? kCoarseTol : p.ode_rtol)) {
+        } else if (!(keep_J && !coarse) && dzs.cwiseAbs().maxCoeff() > 0.1 * (coarse ? kCoarseTol : p.ode_rtol)) {
         const Vec4 dPs = (cn.z1 - c.z1).cwiseQuotient(scale);
         Mat4 Js = scale.cwiseInverse().asDiagonal() * J * scale.asDiagonal();
         Js += (dPs - Js * dzs) * dzs.transpose() / dzs.squaredNorm();
