@@ -352,6 +352,36 @@ TEST_CASE("Extremes of the reported cycle are sampled inside the adaptive steps"
     }
 }
 
+TEST_CASE("The reported cycle's extremes from its logged steps are those of the cycle sampled as it runs") {
+    // Without a trace the orbit method samples the reported cycle afterwards, from the log
+    // of its steps; with a trace it runs that cycle again, sampling inside each step as it
+    // goes. The two must agree to the last bit, with either integrator.
+    const std::vector<std::vector<const char*>> designs{
+        {},
+        {"WLOAD=120.605", "WCTR=243.466", "alpha_asc=41.6456", "alpha_dsc=-58.2427", "theta_asc=-1.66157",
+         "theta_dsc=0.344305", "tAOA=0.768943"},
+        {"V0=7", "WLOAD=40", "AK=15", "WK=33"},
+        {"integrator=1"},
+    };
+    for (const auto& sets : designs) {
+        INFO(label(sets));
+        const Params p = from(sets);
+        std::vector<kite::TraceRow> trace;
+        const Result logged = kite::simulate(p, Method::orbit);
+        const Result live = kite::simulate(p, Method::orbit, &trace);
+        REQUIRE(logged.status == Status::converged);
+        REQUIRE(live.status == Status::converged);
+        for (const char* name : {"cp", "tension_max_N", "tension_min_N", "arm_angle_max_deg", "arm_angle_min_deg",
+                                 "alpha_eff_max_deg", "alpha_eff_min_deg", "kite_speed_max_mps",
+                                 "relative_wind_max_mps", "lift_to_drag_max", "lift_to_drag_min"}) {
+            INFO(name << ": from the log " << metric(logged, name) << ", run again " << metric(live, name));
+            CHECK(metric(logged, name) == metric(live, name));
+        }
+        // The cycle run again costs a cycle's right-hand sides more than its samples.
+        CHECK(metric(logged, "rhs_evaluations") < metric(live, "rhs_evaluations"));
+    }
+}
+
 TEST_CASE("The orbit method's multiplier matches the contraction seen by marching") {
     // Marching estimates the slowest multiplier from the ratio of successive section
     // distances; Newton's Jacobian gives it directly. About 0.87 for the baseline

@@ -4,7 +4,8 @@
 // Both share `StepperBase` (state, mode, events, the event handler) and differ only in
 // `step()`. The runners in simulate.cpp are templates over the stepper type, so the hot
 // loop has no virtual dispatch; every state is a fixed-size Eigen vector, so a step
-// allocates nothing.
+// allocates nothing (a logged step only when the log outgrows its capacity, which it
+// keeps).
 #pragma once
 
 #include "kite/model.hpp"
@@ -13,6 +14,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 namespace kite::detail {
 
@@ -101,6 +103,38 @@ public:
     int n_interior = 0;
     std::array<State, kMaxInterior> interior_x{};
     std::array<Aux, kMaxInterior> interior_a{};
+
+    // A record of the steps taken while `log` is set, so that a cycle found afterwards to
+    // be the one reported can be sampled inside its steps then (replay_samples), as
+    // interior_samples = kMaxInterior would have sampled it, instead of being run again:
+    // the step's dense output, the part of it taken (up to an event), the ramp time at
+    // its start and the mode it ran in, and the state and Aux after it. RK4 records no
+    // dense output (h = 0): it takes no interior samples. The vector keeps its capacity
+    // from cycle to cycle, so a step allocates nothing once it has grown.
+    struct LoggedStep {
+        std::array<State, 5> r;
+        double h = 0.0, h_end = 0.0, s = 0.0;
+        Mode mode;
+        State x;
+        Aux a;
+    };
+    std::vector<LoggedStep>* log = nullptr;
+
+    // The samples of the logged steps in the order a live run takes them: each step's
+    // interior samples, then the state after it. `on_sample(x, a)` gets each.
+    template <class F>
+    void replay_samples(const std::vector<LoggedStep>& steps, F&& on_sample) const {
+        State xc, fc;
+        for (const LoggedStep& st : steps) {
+            if (st.h > 0.0)
+                for (int j = 0; j < kMaxInterior; ++j) {
+                    const double tau = st.h_end * (j + 1) / (kMaxInterior + 1);
+                    dense_at(st.r, tau, st.h, xc);
+                    on_sample(xc, rhs(st.mode, st.s + tau, xc, fc));
+                }
+            on_sample(st.x, st.a);
+        }
+    }
 
     // The paper's initial state (MODEL.md section 5) from the parameters.
     void start_base() {
@@ -211,6 +245,13 @@ public:
 
 protected:
     const Model& m_;
+
+    // Dormand-Prince's continuous extension at `tau` into a step of length h, from the
+    // step's coefficients r (Dopri5::dense_coefficients).
+    static void dense_at(const std::array<State, 5>& r, double tau, double h, State& out) {
+        const double th = tau / h, th1 = 1.0 - th;
+        out = r[0] + th * (r[1] + th1 * (r[2] + th * (r[3] + th1 * r[4])));
+    }
 
     // The right-hand side (model.hpp's evaluate), counted.
     Aux rhs(const Mode& md, double t_ramp, const State& xs, State& dx) const {
@@ -379,21 +420,32 @@ public:
             x = x1;
             f = f1;
             a = a1;
+            record();
             return 0;
         }
         const double s = t_ramp();
-        return finish_with_events(
+        const EventMask fired = finish_with_events(
             active, g0, h, x1, f1, a1, crossed,
             [&](double tau, State& xc, State& fc) {
                 rk4(tau, xc);
                 return rhs(mode, s + tau, xc, fc);
             },
             [&](double tau, State& xc) { rk4(tau, xc); });
+        record();
+        return fired;
     }
 
     long steps() const { return 0; }
 
 private:
+    void record() {
+        if (!log) return;
+        LoggedStep& st = log->emplace_back();
+        st.h = 0.0;
+        st.x = x;
+        st.a = a;
+    }
+
     void rk4(double h, State& out) const {
         const double s = t_ramp();
         State k2, k3, k4, tmp;
@@ -509,11 +561,11 @@ public:
 
             const EventMask crossed = crossings(active, g0, x1, a1);
             if (!crossed) {
-                if (interior_samples > 0) {
-                    dense_coefficients(h, x1);
-                    sample_interior(h, h, s, mode);
-                }
-                return accept_plain(h, x1, a1);
+                if (interior_samples > 0 || log) dense_coefficients(h, x1);
+                if (interior_samples > 0) sample_interior(h, h, s, mode);
+                accept_plain(h, x1, a1);
+                if (log) record(h, h, s, mode);
+                return 0;
             }
 
             dense_coefficients(h, x1);
@@ -530,6 +582,7 @@ public:
                 interpolate);
             // The step ran to the event, in the mode before it.
             if (interior_samples > 0) sample_interior(clock.since(t0), h, s, mode0);
+            if (log) record(h, clock.since(t0), s, mode0);
             restart();
             return fired;
         }
@@ -556,9 +609,17 @@ private:
         r_[3] = r_[1] - h * k_[6] - r_[2];
         r_[4] = h * (d1 * k_[0] + d3 * k_[2] + d4 * k_[3] + d5 * k_[4] + d6 * k_[5] + d7 * k_[6]);
     }
-    void dense(double tau, double h, State& out) const {
-        const double th = tau / h, th1 = 1.0 - th;
-        out = r_[0] + th * (r_[1] + th1 * (r_[2] + th * (r_[3] + th1 * r_[4])));
+    void dense(double tau, double h, State& out) const { dense_at(r_, tau, h, out); }
+    // The step just taken, into `log`: its dense output, and the state after it.
+    void record(double h, double h_end, double s, const Mode& md) {
+        LoggedStep& st = log->emplace_back();
+        st.r = r_;
+        st.h = h;
+        st.h_end = h_end;
+        st.s = s;
+        st.mode = md;
+        st.x = x;
+        st.a = a;
     }
     // interior_samples states evenly inside [0, h_end] of the step of length h that
     // started at ramp time s in `md`.

@@ -9,6 +9,8 @@
 #include <cmath>
 #include <deque>
 #include <stdexcept>
+#include <utility>
+#include <vector>
 
 #include <Eigen/Dense>
 #include <limits>
@@ -570,34 +572,51 @@ Result run_paper(const Model& m, In& in, std::vector<TraceRow>* trace) {
 // integrator the same way (clock at zero, the same first step), so P is a deterministic
 // function of z alone: the finite differences of the Jacobian see no noise from history.
 struct Cycle {
+    explicit Cycle(const Model& m) : rec{&m, nullptr} {}
     Vec4 z1 = Vec4::Zero();
     Sums sums;
     Recorder rec;
     bool interior = false;  // its extremes include the steps' interior samples
+    bool logged = false;    // its steps are in `log`, to be sampled inside if it is reported
+    std::vector<StepperBase::LoggedStep> log;
 };
+
+// How a cycle samples its extremes: not at all (a cycle that is never reported: a
+// finite difference, a cycle at the coarse tolerance), inside its steps as it runs (the
+// reported cycle run again for a trace), or from its logged steps afterwards, if it
+// turns out to be the one reported (sample_logged).
+enum class Sampling { none, inside, logged };
 
 // `max_period`: a cycle that has not reached the next minimum by then has failed (a trial
 // step or a perturbation of Newton's that fell into another regime, such as an arm held
 // for good), instead of running on to the no-oscillation limit or t_max.
 template <class In>
 std::optional<Failure> return_map(const Model& m, In& in, Budget& budget, const Vec4& z, Cycle& c,
-                                  bool interior = false, double max_period = kInf) {
+                                  Sampling sampling = Sampling::none, double max_period = kInf) {
     budget.spent += in.t();
     place(in, z);
     in.restart_at_section();
     if (auto bad = check_state(in)) return bad;
     c.sums = Sums{};
     c.rec = Recorder{&m, c.rec.trace};
-    c.interior = interior;
-    // Only a cycle with interior samples is ever reported (run_orbit runs the reported
-    // cycle again otherwise), so only such a cycle, or one that writes a trace, records
-    // its extremes.
-    Recorder* rec = interior || c.rec.trace ? &c.rec : nullptr;
-    if (rec) rec->sample(in);
-    in.interior_samples = interior ? StepperBase::kMaxInterior : 0;
+    c.interior = sampling == Sampling::inside;
+    c.logged = sampling == Sampling::logged;
+    // Only a cycle with interior samples is ever reported (run_orbit samples a logged
+    // one afterwards, and runs any other again), so only such a cycle, or one that
+    // writes a trace, records its extremes as it runs; a logged one records its start
+    // now and the rest from its log.
+    Recorder* rec = c.interior || c.rec.trace ? &c.rec : nullptr;
+    if (rec || c.logged) c.rec.sample(in);
+    c.log.clear();
+    if (c.logged) {
+        if (c.log.capacity() == 0) c.log.reserve(256);  // a cycle at ode_rtol: about 150 steps
+        in.log = &c.log;
+    }
+    in.interior_samples = c.interior ? StepperBase::kMaxInterior : 0;
     const double limit = budget.limit(m.p);
     auto bad = to_next_minimum(in, std::min(limit, max_period), rec);
     in.interior_samples = 0;
+    in.log = nullptr;
     if (bad && max_period < limit && in.t() >= max_period)
         bad = Failure{Status::not_converged, "a cycle of Newton's iteration took longer than " + fmt(max_period) +
                                                  " s, " + fmt(kCycleLimit) + " times the period it started from"};
@@ -607,6 +626,14 @@ std::optional<Failure> return_map(const Model& m, In& in, Budget& budget, const 
     c.z1 = section_of(in);
     c.sums.add(in.clock.since(Clock{}), in.x);
     return std::nullopt;
+}
+
+// The interior samples of a logged cycle, now that it is the one reported: the extremes
+// it would have had with interior samples taken as it ran, to the last bit.
+template <class In>
+void sample_logged(const In& in, Cycle& c) {
+    in.replay_samples(c.log, [&](const State& x, const Aux& a) { c.rec.extremes(x, a); });
+    c.interior = true;
 }
 
 // Newton's method on the return map at the arm-minimum section (DESIGN.md: a Newton step
@@ -637,9 +664,6 @@ constexpr double kTrustMax = 1.0;
 constexpr double kCoarseTol = 1e-4;
 constexpr double kCoarseSwitch = 3e-5;
 constexpr int kRefreshes = 3;
-// A Newton step from an estimated distance below this many orbit_rtol is expected to
-// give the reported cycle.
-constexpr double kInteriorResidual = 100.0;
 constexpr int kWarmupCycles = 1;
 // The fallback march hands the orbit back to Newton's method at this estimated distance
 // from it, and that second attempt has at most this many iterations. (Of the 1170 designs
@@ -789,7 +813,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         // One plain cycle first lets the fast modes (multipliers about 0.1) die out, so
         // that the Jacobian is taken where the map is closer to linear.
         for (int k = 0; k < kWarmupCycles; ++k) {
-            Cycle cw{Vec4::Zero(), Sums{}, Recorder{&m, nullptr}};
+            Cycle cw{m};
             if (return_map(m, in, budget, z, cw)) break;
             z = cw.z1;
         }
@@ -799,15 +823,15 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
     for (int i = 0; i < OrbitSeed::kDim; ++i) scale[i] = std::max(std::abs(z[i]), 1.0);
     const auto norm = [&](const Vec4& v) { return v.cwiseQuotient(scale).cwiseAbs().maxCoeff(); };
 
-    Cycle c{Vec4::Zero(), Sums{}, Recorder{&m, nullptr}};
+    Cycle c{m};
     if (coarse) set_coarse();
-    if (auto bad = return_map(m, in, budget, z, c)) {
+    if (auto bad = return_map(m, in, budget, z, c, coarse ? Sampling::none : Sampling::logged)) {
         if (use_warm && !retry) return cold(budget.total(in));
         return march(0, "the first cycle failed: " + bad->message, true);
     }
     // The Jacobian of the map at z by forward differences, P(z) being c.z1. Returns the
     // failure of a perturbed cycle, if any.
-    Cycle cj{Vec4::Zero(), Sums{}, Recorder{&m, nullptr}};
+    Cycle cj{m};
     const auto fd_jacobian = [&](const Vec4& z0, const Cycle& c0) -> std::optional<Failure> {
         J.setZero();
         for (int j = 0; j < OrbitSeed::kDim; ++j) {
@@ -818,7 +842,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
             Vec4 zj = z0;
             const double dz = fd_step * scale[j];
             zj[j] += dz;
-            if (auto bad = return_map(m, in, budget, zj, cj, false, kCycleLimit * c0.sums.T)) return bad;
+            if (auto bad = return_map(m, in, budget, zj, cj, Sampling::none, kCycleLimit * c0.sums.T)) return bad;
             J.col(j) = (cj.z1 - c0.z1) / dz;
         }
         return std::nullopt;
@@ -838,6 +862,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
     double trust = kTrustFirst;
     double residual = kInf;
     Vec4 r = c.z1 - z;
+    Cycle cn{m};  // the next iterate's cycle
     for (;;) {
         const Vec4 step = (Mat4::Identity() - J).partialPivLu().solve(r);
         residual = step.allFinite() ? norm(step) : kInf;
@@ -850,7 +875,8 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
             keep_J = residual <= kCoarseSwitch;
             if (keep_J) z += step;
             in.set_tolerances(p.ode_rtol, p.ode_atol);
-            if (auto bad = return_map(m, in, budget, z, c)) return march(iterations, bad->message, true);
+            if (auto bad = return_map(m, in, budget, z, c, Sampling::logged))
+                return march(iterations, bad->message, true);
             r = c.z1 - z;
             continue;
         }
@@ -865,7 +891,8 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
             // omegaF below 0 is placed at rest already: its cycle is the one from 0.)
             if (c.z1[3] == 0.0 && z[3] > 0.0) {
                 z[3] = 0.0;
-                if (auto bad = return_map(m, in, budget, z, c, true)) return march(iterations, bad->message, true);
+                if (auto bad = return_map(m, in, budget, z, c, Sampling::logged))
+                    return march(iterations, bad->message, true);
                 r = c.z1 - z;
                 continue;
             }
@@ -879,21 +906,19 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
                          true);
         }
         ++iterations;
-        Cycle cn{Vec4::Zero(), Sums{}, Recorder{&m, nullptr}};
         // Far from the orbit the map is far from linear: a step is at most `trust` in the
         // scaled norm (each coordinate's own magnitude, or its unit).
         const bool limited = residual > trust;
         Vec4 dz = limited ? Vec4(step * (trust / residual)) : step;
-        // Near the orbit the next cycle is likely the one reported: it samples the
-        // steps' interiors for the extremes (a cycle reported without them is run again).
-        const bool likely_last = !coarse && residual <= kInteriorResidual * p.orbit_rtol;
+        // Any cycle at ode_rtol may be the one reported: it logs its steps.
+        const Sampling sampling = coarse ? Sampling::none : Sampling::logged;
         // A step that does not reduce the residual is halved once. If the half does not
         // either, the linear model is poor here, and the iteration takes a plain cycle
         // instead, z <- P(z): what marching does, a contraction on a stable orbit, and a
         // secant for the Jacobian like any other step.
         bool ok = false;
         for (int k = 0; k < 2 && !ok; ++k) {
-            const auto bad = return_map(m, in, budget, z + dz, cn, likely_last, kCycleLimit * c.sums.T);
+            const auto bad = return_map(m, in, budget, z + dz, cn, sampling, kCycleLimit * c.sums.T);
             ok = !bad && norm(cn.z1 - (z + dz)) < std::max(norm(r), 4.0 * p.orbit_rtol);
             if (ok && k == 0 && limited) trust = std::min(2.0 * trust, kTrustMax);
             if (!ok) dz *= 0.5;
@@ -901,7 +926,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         if (!ok) {
             trust = std::max(0.5 * trust, kTrustMin);
             dz = c.z1 - z;
-            if (return_map(m, in, budget, z + dz, cn, likely_last)) {
+            if (return_map(m, in, budget, z + dz, cn, sampling)) {
                 if (use_warm && !retry) return cold(budget.total(in));
                 return march(iterations, "no Newton step on the return map stayed in the section mode", true);
             }
@@ -948,7 +973,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         J = scale.asDiagonal() * Js * scale.cwiseInverse().asDiagonal();
         }
         z += dz;
-        c = cn;
+        std::swap(c, cn);  // cn's buffers are reused by the next iteration
         r = c.z1 - z;
     }
 
@@ -976,9 +1001,12 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         res.metrics.set("orbit_multiplier", multiplier);
         return res;
     }
-    if (trace || !c.interior) {  // the reported cycle again (return_map is deterministic), recorded
+    if (trace) {  // the reported cycle again (return_map is deterministic), recorded
         c.rec = Recorder{&m, trace};
-        if (auto bad = return_map(m, in, budget, z, c, true)) return fail(*bad, budget.total(in));
+        if (auto bad = return_map(m, in, budget, z, c, Sampling::inside)) return fail(*bad, budget.total(in));
+    } else if (!c.interior) {
+        if (c.logged) sample_logged(in, c);
+        else if (auto bad = return_map(m, in, budget, z, c, Sampling::inside)) return fail(*bad, budget.total(in));
     }
     Result res;
     res.status = Status::converged;
