@@ -5,9 +5,11 @@
 // libFuzzer's -timeout flags any evaluation that runs too long (make fuzz: one second).
 // The methods are the orbit method (what sweeps and optimisations use) and the paper's
 // procedure; the time-marching converged method is bounded by t_max of simulated time
-// rather than by work, so it is left to the tests. The step budget max_steps is 1e5
+// rather than by work, so it is left to the tests. The step budget max_steps is 5e4
 // here (the default is 2e6), which bounds each evaluation's work, the orbit method's
-// fallback march included, within the one second under the fuzzer's instrumentation.
+// fallback march included, well within the one second under the fuzzer's
+// instrumentation: a corpus input that marches until the budget is used up took 0.65 s
+// with 1e5 on an idle machine, and more than a second on a busy one.
 #include "kite/params.hpp"
 #include "kite/simulate.hpp"
 
@@ -55,7 +57,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         if (info.kind == kite::Kind::integer) v = std::round(v);
         kite::set_user(p, info, v, "fuzz");
     }
-    p.max_steps = 1e5;
+    p.max_steps = 5e4;
     try {
         kite::finalize(p, "fuzz");
     } catch (const kite::InputError&) {
