@@ -112,8 +112,9 @@ public:
     // dense output (h = 0): it takes no interior samples. The vector keeps its capacity
     // from cycle to cycle, so a step allocates nothing once it has grown.
     struct LoggedStep {
+        LoggedStep() {}  // not zeroed first: record() fills every field it reads
         std::array<State, 5> r;
-        double h = 0.0, h_end = 0.0, s = 0.0;
+        double h, h_end, s;
         Mode mode;
         State x;
         Aux a;

@@ -571,14 +571,30 @@ Result run_paper(const Model& m, In& in, std::vector<TraceRow>* trace) {
 // minimum, with the cycle's period, integrals and extremes. The map always starts the
 // integrator the same way (clock at zero, the same first step), so P is a deterministic
 // function of z alone: the finite differences of the Jacobian see no noise from history.
+using StepLog = std::vector<StepperBase::LoggedStep>;
+
+// Logs of cycles that are done with, kept for the next cycles on this thread with their
+// capacity: a log of a cycle at ode_rtol is about 100 kB, and allocating it afresh for
+// every evaluation (and touching new pages) cost more than the log saves.
+thread_local std::vector<StepLog> spare_logs;
+
 struct Cycle {
     explicit Cycle(const Model& m) : rec{&m, nullptr} {}
+    Cycle(Cycle&&) = default;
+    Cycle& operator=(Cycle&&) = default;
+    Cycle(const Cycle&) = delete;
+    Cycle& operator=(const Cycle&) = delete;
+    ~Cycle() {
+        if (log.capacity() == 0) return;
+        log.clear();
+        spare_logs.push_back(std::move(log));
+    }
     Vec4 z1 = Vec4::Zero();
     Sums sums;
     Recorder rec;
     bool interior = false;  // its extremes include the steps' interior samples
     bool logged = false;    // its steps are in `log`, to be sampled inside if it is reported
-    std::vector<StepperBase::LoggedStep> log;
+    StepLog log;
 };
 
 // How a cycle samples its extremes: not at all (a cycle that is never reported: a
@@ -609,7 +625,14 @@ std::optional<Failure> return_map(const Model& m, In& in, Budget& budget, const 
     if (rec || c.logged) c.rec.sample(in);
     c.log.clear();
     if (c.logged) {
-        if (c.log.capacity() == 0) c.log.reserve(256);  // a cycle at ode_rtol: about 150 steps
+        if (c.log.capacity() == 0) {
+            if (!spare_logs.empty()) {
+                c.log = std::move(spare_logs.back());
+                spare_logs.pop_back();
+            } else {
+                c.log.reserve(256);  // a cycle at ode_rtol: about 150 steps
+            }
+        }
         in.log = &c.log;
     }
     in.interior_samples = c.interior ? StepperBase::kMaxInterior : 0;
@@ -870,13 +893,15 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
             // Near the coarse orbit: from here on the map is integrated at ode_rtol, and
             // only its residual counts for convergence. The coarse phase's last Newton
             // step is taken without a coarse cycle to check it (the fine map's first
-            // cycle does), and the fine phase starts on the coarse phase's J.
+            // cycle does), and the fine phase starts on the coarse phase's J. That first
+            // cycle is not logged: it is off the fine orbit by the difference between the
+            // coarse and the fine map, 3e-6 on the baseline (if it were the last, it
+            // would be run again for its samples; it was on none of 423 designs).
             coarse = false;
             keep_J = residual <= kCoarseSwitch;
             if (keep_J) z += step;
             in.set_tolerances(p.ode_rtol, p.ode_atol);
-            if (auto bad = return_map(m, in, budget, z, c, Sampling::logged))
-                return march(iterations, bad->message, true);
+            if (auto bad = return_map(m, in, budget, z, c)) return march(iterations, bad->message, true);
             r = c.z1 - z;
             continue;
         }
