@@ -110,7 +110,8 @@ public:
     // the step's dense output, the part of it taken (up to an event), the ramp time at
     // its start and the mode it ran in, and the state and Aux after it. RK4 records no
     // dense output (h = 0): it takes no interior samples. The vector keeps its capacity
-    // from cycle to cycle, so a step allocates nothing once it has grown.
+    // from cycle to cycle (and simulate.cpp keeps spare ones on each thread), so a step
+    // allocates nothing once it has grown.
     struct LoggedStep {
         LoggedStep() {}  // not zeroed first: record() fills every field it reads
         std::array<State, 5> r;
