@@ -567,10 +567,6 @@ Result run_paper(const Model& m, In& in, std::vector<TraceRow>* trace) {
     return r;
 }
 
-// One cycle of the return map P: section state z -> the section state at the next arm
-// minimum, with the cycle's period, integrals and extremes. The map always starts the
-// integrator the same way (clock at zero, the same first step), so P is a deterministic
-// function of z alone: the finite differences of the Jacobian see no noise from history.
 using StepLog = std::vector<StepperBase::LoggedStep>;
 
 // Logs of cycles that are done with, kept for the next cycles on this thread with their
@@ -578,6 +574,10 @@ using StepLog = std::vector<StepperBase::LoggedStep>;
 // every evaluation (and touching new pages) cost more than the log saves.
 thread_local std::vector<StepLog> spare_logs;
 
+// One cycle of the return map P: section state z -> the section state at the next arm
+// minimum, with the cycle's period, integrals and extremes. The map always starts the
+// integrator the same way (clock at zero, the same first step), so P is a deterministic
+// function of z alone: the finite differences of the Jacobian see no noise from history.
 struct Cycle {
     explicit Cycle(const Model& m) : rec{&m, nullptr} {}
     Cycle(Cycle&&) = default;
@@ -977,7 +977,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         // accurate but for the omegaF row (on the baseline its eigenvalues are within
         // 0.006 of a fresh finite-difference J's, yet an entry of that row differs by
         // 59), and the error it leaves in omegaF after one step is removed by the next
-        // (fine residuals 3.5e-6, 3.1e-7, 6.5e-10). An update along the first fine step
+        // (fine residuals 3.5e-6, 3.1e-7, 6.8e-10). An update along the first fine step
         // corrects that row along the step alone and spoils the rest (3.5e-6, 3.1e-7,
         // 3.9e-8, 9.5e-12 with the updates; on one random design the estimated
         // distance rose from 1.4e-6 to 4.0e-5 and the stall cost a fresh J). Kept for
