@@ -7,6 +7,7 @@ target_link_libraries(kite_test_main PUBLIC Catch2::Catch2)
 add_executable(kite_tests
   test_params.cpp
   test_model.cpp
+  test_fastmath.cpp
   test_simulate.cpp
   test_cli.cpp
   test_sweep.cpp

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "kite/params.hpp"
+#include "kite/fastmath.hpp"
 
 #include <Eigen/Core>
 
@@ -115,9 +116,9 @@ struct Model {
     }
 
     // Wind at height z (Eq. 2), zero at and below the ground.
-    // (z/z0)^(1/7) as exp(log(z/z0)/7): cheaper than pow, and within 3e-16 of it (relative,
-    // measured for z/z0 from 1 to 1000); the right-hand side evaluates it at every stage.
-    double wind(double z) const { return z > 0.0 ? p.V0 * std::exp(std::log(z * inv_z0) * (1.0 / 7.0)) : 0.0; }
+    // (z/z0)^(1/7) by fastmath::root7 (within 2.5e-16 of it, relative; half the latency of
+    // exp(log(z/z0)/7)); the right-hand side evaluates it at every stage.
+    double wind(double z) const { return z > 0.0 ? p.V0 * fastmath::root7(z * inv_z0) : 0.0; }
 };
 
 // What the right-hand side computes on the way, for events, metrics and traces.
@@ -146,9 +147,11 @@ inline Aux evaluate(const Model& m, const Mode& mode, double t_ramp, const State
     Aux a;
     const double th = x[TH], om = x[OM], ph = x[PHI], v2a = x[V2A];
     // sin and cos of phi - theta from those of phi and theta: two sincos calls, not three
-    // (cos theta is needed for the weight moment anyway).
-    const double s_th = std::sin(th), c_th = std::cos(th);
-    const double s_ph = std::sin(ph), c_ph = std::cos(ph);
+    // (cos theta is needed for the weight moment anyway). The kernels are fastmath's (its
+    // header says why and how accurate).
+    double s_th, c_th, s_ph, c_ph;
+    fastmath::sincos(th, s_th, c_th);
+    fastmath::sincos(ph, s_ph, c_ph);
     const double s_pt = s_ph * c_th - c_ph * s_th, c_pt = c_ph * c_th + s_ph * s_th;
 
     // Kinematics (Eqs. 17-21). V1A = 0: the tether has a fixed length.
@@ -163,7 +166,7 @@ inline Aux evaluate(const Model& m, const Mode& mode, double t_ramp, const State
     const double wx = a.V - a.VKx;   // relative wind, horizontal (downwind positive)
     const double wz = -a.VKz;        // relative wind, vertical
     a.VR = std::sqrt(wx * wx + wz * wz);
-    a.gamma = std::atan2(a.VKz, wx);
+    a.gamma = fastmath::atan2(a.VKz, wx);
     const double inv_VR = a.VR > 0.0 ? 1.0 / a.VR : 0.0;
     const double c_g = a.VR > 0.0 ? wx * inv_VR : 1.0;
     const double s_g = a.VKz * inv_VR;
