@@ -285,6 +285,11 @@ protected:
         ++rhs_evaluations;
         return evaluate(m_, md, t_ramp, xs, dx);
     }
+    // The same, with the angles' part computed ahead (`g` = angles(m_, xs[TH], xs[PHI])).
+    Aux rhs(const Mode& md, double t_ramp, const State& xs, const Angles& g, State& dx) const {
+        ++rhs_evaluations;
+        return evaluate(m_, md, t_ramp, xs, g, dx);
+    }
 
     // Longest step to the end of the current angle-of-attack shift (a kink in alpha),
     // or `h` when there is none ahead. A remainder below 1e-14 s is rounding of a ramp
@@ -473,15 +478,26 @@ private:
         st.a = a;
     }
 
+    // Each stage's angles (theta, phi) computed ahead, as in Dopri5::step.
     void rk4(double h, State& out) const {
         const double s = t_ramp();
         State k2, k3, k4, tmp;
         tmp = x + (0.5 * h) * f;
-        rhs(mode, s + 0.5 * h, tmp, k2);
+        const Angles g2 = angles(m_, tmp[TH], tmp[PHI]);
+        double th = x[TH] + (0.5 * h) * tmp[OM], ph = x[PHI] + (0.5 * h) * (tmp[V2A] * m_.inv_Lt);
+        const Angles g3 = angles(m_, th, ph);
+        rhs(mode, s + 0.5 * h, tmp, g2, k2);
         tmp = x + (0.5 * h) * k2;
-        rhs(mode, s + 0.5 * h, tmp, k3);
+        tmp[TH] = th;
+        tmp[PHI] = ph;
+        th = x[TH] + h * tmp[OM];
+        ph = x[PHI] + h * (tmp[V2A] * m_.inv_Lt);
+        const Angles g4 = angles(m_, th, ph);
+        rhs(mode, s + 0.5 * h, tmp, g3, k3);
         tmp = x + h * k3;
-        rhs(mode, s + h, tmp, k4);
+        tmp[TH] = th;
+        tmp[PHI] = ph;
+        rhs(mode, s + h, tmp, g4, k4);
         out = x + (h / 6.0) * (f + 2.0 * (k2 + k3) + k4);
     }
 };
@@ -548,32 +564,64 @@ public:
             // Each stage's state as the sum of the part known before the last stage and
             // that stage's term, so that it waits for one product and one sum after the
             // last stage instead of the whole sum (5 to 7 % off the cold baseline's time).
+            // And each stage's angles (theta, phi) are known before the last stage's
+            // right-hand side is done, from that stage's own omega and V2A, so their sines,
+            // cosines and wind (`Angles`) are computed ahead, to overlap with it; the stage
+            // state then takes the same two values.
             State tmp = x + (h * a21) * k_[0];
             State p3 = x + (h * a31) * k_[0];
             State p4 = x + (h * a41) * k_[0];
             State p5 = x + (h * a51) * k_[0];
             State p6 = x + (h * a61) * k_[0];
             State p7 = x + (h * a71) * k_[0];
-            rhs(mode, s + c2 * h, tmp, k_[1]);
+            // The angles of the stage after the one whose state is `tmp`, whose own term
+            // in that stage's sum is (h a) times tmp's derivative.
+            const auto ahead = [&](const State& p, double ha, double& th, double& ph) {
+                th = p[TH] + ha * tmp[OM];
+                ph = p[PHI] + ha * (tmp[V2A] * m_.inv_Lt);
+                return angles(m_, th, ph);
+            };
+            double th_n = 0.0, ph_n = 0.0;
+            Angles g = angles(m_, tmp[TH], tmp[PHI]);
+            Angles g_n = ahead(p3, h * a32, th_n, ph_n);
+            rhs(mode, s + c2 * h, tmp, g, k_[1]);
             tmp = p3 + (h * a32) * k_[1];
+            tmp[TH] = th_n;
+            tmp[PHI] = ph_n;
             p4 += (h * a42) * k_[1];
             p5 += (h * a52) * k_[1];
             p6 += (h * a62) * k_[1];
-            rhs(mode, s + c3 * h, tmp, k_[2]);
+            g = g_n;
+            g_n = ahead(p4, h * a43, th_n, ph_n);
+            rhs(mode, s + c3 * h, tmp, g, k_[2]);
             tmp = p4 + (h * a43) * k_[2];
+            tmp[TH] = th_n;
+            tmp[PHI] = ph_n;
             p5 += (h * a53) * k_[2];
             p6 += (h * a63) * k_[2];
             p7 += (h * a73) * k_[2];
-            rhs(mode, s + c4 * h, tmp, k_[3]);
+            g = g_n;
+            g_n = ahead(p5, h * a54, th_n, ph_n);
+            rhs(mode, s + c4 * h, tmp, g, k_[3]);
             tmp = p5 + (h * a54) * k_[3];
+            tmp[TH] = th_n;
+            tmp[PHI] = ph_n;
             p6 += (h * a64) * k_[3];
             p7 += (h * a74) * k_[3];
-            rhs(mode, s + c5 * h, tmp, k_[4]);
+            g = g_n;
+            g_n = ahead(p6, h * a65, th_n, ph_n);
+            rhs(mode, s + c5 * h, tmp, g, k_[4]);
             tmp = p6 + (h * a65) * k_[4];
+            tmp[TH] = th_n;
+            tmp[PHI] = ph_n;
             p7 += (h * a75) * k_[4];
-            rhs(mode, s + h, tmp, k_[5]);
+            g = g_n;
+            g_n = ahead(p7, h * a76, th_n, ph_n);
+            rhs(mode, s + h, tmp, g, k_[5]);
             State x1 = p7 + (h * a76) * k_[5];
-            Aux a1 = rhs(mode, s + h, x1, k_[6]);
+            x1[TH] = th_n;
+            x1[PHI] = ph_n;
+            Aux a1 = rhs(mode, s + h, x1, g_n, k_[6]);
             const State err =
                 h * (e1 * k_[0] + e3 * k_[2] + e4 * k_[3] + e5 * k_[4] + e6 * k_[5] + e7 * k_[6]);
             double en = 0.0;

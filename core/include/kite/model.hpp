@@ -139,19 +139,34 @@ struct Aux {
     double PK;     // tether power at A, Ft VA sin(phi - theta), W
 };
 
-// The right-hand side dx/dt = f(t, x; mode). Its only explicit time dependence is the
-// angle-of-attack shift, so it takes `t_ramp`, the time since the current shift started.
-// Returns the auxiliary quantities.
-inline Aux evaluate(const Model& m, const Mode& mode, double t_ramp, const State& x, State& dx) {
-    const Params& p = m.p;
-    Aux a;
-    const double th = x[TH], om = x[OM], ph = x[PHI], v2a = x[V2A];
+// The part of the right-hand side that depends on the angles theta and phi alone: their
+// sines and cosines, and the wind at the kite's height. A Runge-Kutta stage's angles are
+// known before the previous stage's right-hand side is done (dtheta/dt = omega and
+// dphi/dt = V2A/Lt are states of that stage, not results), so the stepper computes this
+// ahead and the two overlap (the Dormand-Prince step in integrators.hpp).
+struct Angles {
+    double s_th, c_th, s_ph, c_ph;
+    double V;  // wind at the kite (Eq. 2), m/s
+};
+inline Angles angles(const Model& m, double th, double ph) {
     // sin and cos of phi - theta from those of phi and theta: two sincos calls, not three
     // (cos theta is needed for the weight moment anyway). The kernels are fastmath's (its
     // header says why and how accurate).
-    double s_th, c_th, s_ph, c_ph;
-    fastmath::sincos(th, s_th, c_th);
-    fastmath::sincos(ph, s_ph, c_ph);
+    Angles g;
+    fastmath::sincos(th, g.s_th, g.c_th);
+    fastmath::sincos(ph, g.s_ph, g.c_ph);
+    g.V = m.wind(m.p.Lt * g.s_ph);
+    return g;
+}
+
+// The right-hand side dx/dt = f(t, x; mode). Its only explicit time dependence is the
+// angle-of-attack shift, so it takes `t_ramp`, the time since the current shift started.
+// `g` is angles(m, x[TH], x[PHI]). Returns the auxiliary quantities.
+inline Aux evaluate(const Model& m, const Mode& mode, double t_ramp, const State& x, const Angles& g, State& dx) {
+    const Params& p = m.p;
+    Aux a;
+    const double th = x[TH], om = x[OM], ph = x[PHI], v2a = x[V2A];
+    const double s_th = g.s_th, c_th = g.c_th, s_ph = g.s_ph, c_ph = g.c_ph;
     const double s_pt = s_ph * c_th - c_ph * s_th, c_pt = c_ph * c_th + s_ph * s_th;
 
     // Kinematics (Eqs. 17-21). V1A = 0: the tether has a fixed length.
@@ -162,7 +177,7 @@ inline Aux evaluate(const Model& m, const Mode& mode, double t_ramp, const State
     a.VKz = a.V1 * s_ph + a.V2 * c_ph;
 
     // Wind at the kite (Eq. 2) and the relative wind (Eqs. 22-23).
-    a.V = m.wind(p.Lt * s_ph);
+    a.V = g.V;
     const double wx = a.V - a.VKx;   // relative wind, horizontal (downwind positive)
     const double wz = -a.VKz;        // relative wind, vertical
     a.VR = std::sqrt(wx * wx + wz * wz);
@@ -220,6 +235,10 @@ inline Aux evaluate(const Model& m, const Mode& mode, double t_ramp, const State
     dx[Q_PHI] = ph;
     dx[Q_ENG] = mode.engaged ? 1.0 : 0.0;
     return a;
+}
+
+inline Aux evaluate(const Model& m, const Mode& mode, double t_ramp, const State& x, State& dx) {
+    return evaluate(m, mode, t_ramp, x, angles(m, x[TH], x[PHI]), dx);
 }
 
 }  // namespace kite
