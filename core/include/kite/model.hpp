@@ -148,7 +148,7 @@ struct Angles {
     double s_th, c_th, s_ph, c_ph;
     double V;  // wind at the kite (Eq. 2), m/s
 };
-inline Angles angles(const Model& m, double th, double ph) {
+[[gnu::always_inline]] inline Angles angles(const Model& m, double th, double ph) {
     // sin and cos of phi - theta from those of phi and theta: two sincos calls, not three
     // (cos theta is needed for the weight moment anyway). The kernels are fastmath's (its
     // header says why and how accurate).
@@ -162,7 +162,8 @@ inline Angles angles(const Model& m, double th, double ph) {
 // The right-hand side dx/dt = f(t, x; mode). Its only explicit time dependence is the
 // angle-of-attack shift, so it takes `t_ramp`, the time since the current shift started.
 // `g` is angles(m, x[TH], x[PHI]). Returns the auxiliary quantities.
-inline Aux evaluate(const Model& m, const Mode& mode, double t_ramp, const State& x, const Angles& g, State& dx) {
+[[gnu::always_inline]] inline Aux evaluate(const Model& m, const Mode& mode, double t_ramp, const State& x, const Angles& g,
+                                             State& dx) {
     const Params& p = m.p;
     Aux a;
     const double th = x[TH], om = x[OM], ph = x[PHI], v2a = x[V2A];
