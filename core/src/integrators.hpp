@@ -286,7 +286,7 @@ protected:
         return evaluate(m_, md, t_ramp, xs, dx);
     }
     // The same, with the angles' part computed ahead (`g` = angles(m_, xs[TH], xs[PHI])).
-    Aux rhs(const Mode& md, double t_ramp, const State& xs, const Angles& g, State& dx) const {
+    [[gnu::always_inline]] Aux rhs(const Mode& md, double t_ramp, const State& xs, const Angles& g, State& dx) const {
         ++rhs_evaluations;
         return evaluate(m_, md, t_ramp, xs, g, dx);
     }

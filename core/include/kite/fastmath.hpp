@@ -17,10 +17,12 @@
 //   - root7 (x^(1/7)): every positive normal x, within 4e-16 relative (its four
 //     roundings; exp(log(x) / 7) is within 1.9e-16 where the model uses it, z/z0 from 1
 //     to 1000, and its error grows with log x).
-// Each is a deterministic function of its argument alone (no state, no rounding mode),
-// so results are reproducible on any x86-64 machine, as with glibc. On the bench's cold
-// baseline evaluation they take 16 % of the time off a right-hand side; the tests in
-// tests/test_fastmath.cpp hold them to the bounds above against long double references.
+// Fed its own output, the right-hand side takes 74 ns with them and 102 ns with glibc's.
+// They are always inlined, so that the compiler can interleave them with the rest of a
+// stage (5 % off the cold baseline's time against leaving it the choice). Each is a
+// deterministic function of its argument alone (no tables built at run time, no state),
+// so a build gives the same bits on every machine (the default build uses no FMA). The
+// tests in tests/test_fastmath.cpp hold them to the bounds above against long double.
 
 #include <array>
 #include <bit>
@@ -35,7 +37,7 @@ namespace detail {
 // is y^17 / 17! < 5e-17 sin y), summed by Estrin's scheme for a short chain. The cosine
 // adds 1 - y^2/2 last in two parts (as fdlibm's __kernel_cos), so that its rounding
 // stays within an ulp.
-inline void sincos_kernel(double y, double& s, double& c) {
+[[gnu::always_inline]] inline void sincos_kernel(double y, double& s, double& c) {
     constexpr double s1 = -0.16666666666666666, s2 = 0.008333333333333333, s3 = -0.0001984126984126984,
                      s4 = 2.7557319223985893e-06, s5 = -2.505210838544172e-08, s6 = 1.6059043836821613e-10,
                      s7 = -7.647163731819816e-13;
@@ -81,7 +83,7 @@ inline constexpr std::array<double, 64> kInvMid = [] {
 
 // sin x and cos x. For pi/4 < |x| <= 3 pi/4 they are cos and sin of pi/2 - |x|, whose
 // first difference is exact (Sterbenz) and whose second adds the rest of pi/2.
-inline void sincos(double x, double& s, double& c) {
+[[gnu::always_inline]] inline void sincos(double x, double& s, double& c) {
     constexpr double pio4 = 0.7853981633974483, pio2_hi = 1.5707963267948966, pio2_lo = 6.123233995736766e-17;
     const double ax = std::abs(x);
     if (ax <= pio4) {
@@ -100,7 +102,7 @@ inline void sincos(double x, double& s, double& c) {
 // atan2(y, x). For x > 0 and |y| <= (7/16) x it is atan(t), t = y/x, from fdlibm's
 // polynomial for |t| <= 7/16 (s_atan.c, its coefficients to the last bit), summed by
 // Estrin's scheme.
-inline double atan2(double y, double x) {
+[[gnu::always_inline]] inline double atan2(double y, double x) {
     if (!(x > 0.0) || !(std::abs(y) <= 0.4375 * x)) return std::atan2(y, x);
     constexpr double a0 = 3.33333333333329318027e-01, a1 = -1.99999999998764832476e-01,
                      a2 = 1.42857142725034663711e-01, a3 = -1.11111104054623557880e-01,
@@ -120,7 +122,7 @@ inline double atan2(double y, double x) {
 // 2^q 2^(r/7) c^(1/7) (m/c)^(1/7), c the midpoint of m's 64th of [1, 2); the last factor is
 // (1 + t)^(1/7), |t| <= 1/129, by its binomial series to t^7 (the first term left out is
 // below 2e-19). Zero, subnormal, negative and non-finite x go to exp(log(x) / 7).
-inline double root7(double x) {
+[[gnu::always_inline]] inline double root7(double x) {
     const auto bits = std::bit_cast<std::uint64_t>(x);
     const int e = static_cast<int>(bits >> 52) - 1023;  // the sign bit makes it >= 1025
     if (e < -1022 || e > 1023) return std::exp(std::log(x) * (1.0 / 7.0));
