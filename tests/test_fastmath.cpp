@@ -109,8 +109,8 @@ TEST_CASE("fastmath atan2 is within 1.5 ulp for angles up to atan(7/16) and glib
     const double inf = std::numeric_limits<double>::infinity(), nan = std::numeric_limits<double>::quiet_NaN();
     for (const auto& [y, x] : std::vector<std::pair<double, double>>{
              {1.0, -1.0}, {0.0, -1.0}, {-0.0, -1.0}, {1.0, 0.0}, {0.0, 0.0}, {-1.0, 0.5}, {1.0, inf}, {inf, 1.0},
-             {inf, inf}, {nan, 1.0}, {1.0, nan}, {0.5, 1.0}})
-        if (!(x > 0.0) || !(std::abs(y) <= 0.4375 * x)) CHECK(same(kite::fastmath::atan2(y, x), std::atan2(y, x)));
+             {inf, inf}, {-inf, inf}, {-1.0, inf}, {nan, 1.0}, {1.0, nan}, {0.5, 1.0}, {1e300, 1e-300}})
+        CHECK(same(kite::fastmath::atan2(y, x), std::atan2(y, x)));
 }
 
 TEST_CASE("fastmath root7 is within 4e-16 of x^(1/7) relative and exp(log(x)/7) outside its range", "[fastmath]") {

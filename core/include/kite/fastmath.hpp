@@ -11,7 +11,7 @@
 // arguments the model meets, with glibc's functions as the fallback outside them:
 //   - sincos: |x| <= 3 pi/4 (the arm and the tether angles of a valid state), within
 //     1.2 ulp for sin and 1.5 ulp for cos;
-//   - atan2: x > 0 and |y| <= (7/16) x, angles within 23.6 deg of the x axis (the
+//   - atan2: finite x > 0 and |y| <= (7/16) x, angles within 23.6 deg of the x axis (the
 //     relative wind of the baseline's orbit stays within -20.2 and +11.9 deg), within
 //     1.5 ulp;
 //   - root7 (x^(1/7)): every positive normal x, within 4e-16 relative (its four
@@ -28,6 +28,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 
 namespace kite::fastmath {
 
@@ -99,11 +100,12 @@ inline constexpr std::array<double, 64> kInvMid = [] {
     }
 }
 
-// atan2(y, x). For x > 0 and |y| <= (7/16) x it is atan(t), t = y/x, from fdlibm's
+// atan2(y, x). For finite x > 0 and |y| <= (7/16) x it is atan(t), t = y/x, from fdlibm's
 // polynomial for |t| <= 7/16 (s_atan.c, its coefficients to the last bit), summed by
 // Estrin's scheme.
 [[gnu::always_inline]] inline double atan2(double y, double x) {
-    if (!(x > 0.0) || !(std::abs(y) <= 0.4375 * x)) return std::atan2(y, x);
+    if (!(x > 0.0 && x < std::numeric_limits<double>::infinity()) || !(std::abs(y) <= 0.4375 * x))
+        return std::atan2(y, x);
     constexpr double a0 = 3.33333333333329318027e-01, a1 = -1.99999999998764832476e-01,
                      a2 = 1.42857142725034663711e-01, a3 = -1.11111104054623557880e-01,
                      a4 = 9.09088713343650656196e-02, a5 = -7.69187620504482999495e-02,
