@@ -116,8 +116,8 @@ struct Model {
     }
 
     // Wind at height z (Eq. 2), zero at and below the ground.
-    // (z/z0)^(1/7) by fastmath::root7 (within 2.5e-16 of it, relative; half the latency of
-    // exp(log(z/z0)/7)); the right-hand side evaluates it at every stage.
+    // (z/z0)^(1/7) by fastmath::root7 (within 4e-16 of it, relative; about half the
+    // latency of exp(log(z/z0)/7)); the right-hand side evaluates it at every stage.
     double wind(double z) const { return z > 0.0 ? p.V0 * fastmath::root7(z * inv_z0) : 0.0; }
 };
 
@@ -142,8 +142,8 @@ struct Aux {
 // The part of the right-hand side that depends on the angles theta and phi alone: their
 // sines and cosines, and the wind at the kite's height. A Runge-Kutta stage's angles are
 // known before the previous stage's right-hand side is done (dtheta/dt = omega and
-// dphi/dt = V2A/Lt are states of that stage, not results), so the stepper computes this
-// ahead and the two overlap (the Dormand-Prince step in integrators.hpp).
+// dphi/dt = V2A/Lt are states of that stage, not results), so the steppers compute this
+// ahead and the two overlap (Dopri5::step and Rk4::rk4 in integrators.hpp).
 struct Angles {
     double s_th, c_th, s_ph, c_ph;
     double V;  // wind at the kite (Eq. 2), m/s
@@ -162,8 +162,8 @@ struct Angles {
 // The right-hand side dx/dt = f(t, x; mode). Its only explicit time dependence is the
 // angle-of-attack shift, so it takes `t_ramp`, the time since the current shift started.
 // `g` is angles(m, x[TH], x[PHI]). Returns the auxiliary quantities.
-[[gnu::always_inline]] inline Aux evaluate(const Model& m, const Mode& mode, double t_ramp, const State& x, const Angles& g,
-                                             State& dx) {
+[[gnu::always_inline]] inline Aux evaluate(const Model& m, const Mode& mode, double t_ramp, const State& x,
+                                           const Angles& g, State& dx) {
     const Params& p = m.p;
     Aux a;
     const double th = x[TH], om = x[OM], ph = x[PHI], v2a = x[V2A];
