@@ -976,7 +976,10 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         // phase's J for as long as each step at least halves the residual. That J is
         // accurate but for the omegaF row (on the baseline its eigenvalues are within
         // 0.006 of a fresh finite-difference J's, yet an entry of that row differs by
-        // 59), and the error it leaves in omegaF after one step is removed by the next
+        // 59: the map's change between the warm-up point, where J was taken, and the
+        // orbit, not noise, for a fresh finite-difference J of the coarse map at the
+        // coarse orbit is within 2.6e-3, scaled, of the fine map's there), and the error
+        // it leaves in omegaF after one step is removed by the next
         // (fine residuals 3.5e-6, 3.1e-7, 6.8e-10). An update along the first fine step
         // corrects that row along the step alone and spoils the rest (3.5e-6, 3.1e-7,
         // 3.9e-8, 9.5e-12 with the updates; on one random design the estimated
