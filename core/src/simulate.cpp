@@ -995,10 +995,10 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
                 return march(iterations, "a finite-difference cycle failed: " + bad->message, true);
             }
         } else if (!(keep_J && !coarse) && dzs.cwiseAbs().maxCoeff() > 0.1 * (coarse ? kCoarseTol : p.ode_rtol)) {
-        const Vec4 dPs = (cn.z1 - c.z1).cwiseQuotient(scale);
-        Mat4 Js = scale.cwiseInverse().asDiagonal() * J * scale.asDiagonal();
-        Js += (dPs - Js * dzs) * dzs.transpose() / dzs.squaredNorm();
-        J = scale.asDiagonal() * Js * scale.cwiseInverse().asDiagonal();
+            const Vec4 dPs = (cn.z1 - c.z1).cwiseQuotient(scale);
+            Mat4 Js = scale.cwiseInverse().asDiagonal() * J * scale.asDiagonal();
+            Js += (dPs - Js * dzs) * dzs.transpose() / dzs.squaredNorm();
+            J = scale.asDiagonal() * Js * scale.cwiseInverse().asDiagonal();
         }
         z += dz;
         std::swap(c, cn);  // cn's buffers are reused by the next iteration

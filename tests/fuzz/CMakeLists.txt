@@ -9,9 +9,9 @@ endforeach()
 # A whole evaluation is arithmetic on fixed-size state with no allocation in the loop
 # (but for the orbit method's log of a cycle's steps, a vector that grows only when a
 # cycle is longer than any before it): UBSan is what matters there, and AddressSanitizer
-# would slow a stiff design's march several times past the one-second limit. So this target compiles the core itself,
-# with UBSan but without ASan (the parsers above, and the whole test suite in
-# `make test-asan`, keep ASan).
+# would slow a stiff design's march several times past the one-second limit. So this
+# target compiles the core itself, with UBSan but without ASan (the parsers above, and
+# the whole test suite in `make test-asan`, keep ASan).
 get_target_property(kite_core_sources kite_core SOURCES)
 list(TRANSFORM kite_core_sources PREPEND ${PROJECT_SOURCE_DIR}/core/)
 add_executable(fuzz_simulate fuzz_simulate.cpp ${kite_core_sources})
