@@ -217,15 +217,18 @@ TEST_CASE("Where Newton fails from rest, the fallback march hands the orbit back
 
 TEST_CASE("The fallback march has the whole of t_max as a converged run from rest has") {
     // A design of the property test's random draw: an arm of 74 m, a period of 117 s.
-    // Newton's iterations use up t_max = 2000 s without a step that stays in the section
-    // mode; the march from rest then needs 945 s. When Newton's time counted against
-    // t_max, the orbit method ended not_converged where the converged method converges.
+    // From the cold start the arm never catches the flywheel in a cycle, so the return map
+    // moves omegaF by a constant and Newton's method has no step (a multiplier of 1); its
+    // transient and cycles take 361 s, and the march from rest then needs 945 s, which
+    // t_max = 1200 s allows. When Newton's time counted against t_max, the orbit method
+    // ended not_converged where the converged method converges (with finite differences
+    // for the Jacobian, Newton's cycles used up all of t_max = 2000 s here).
     const std::vector<const char*> sets{"alpha_L0=-4.369093330398749", "Lt=387.0931125251819",
                                         "RA=73.87308069173608",         "RCTR=2.776730824738836",
                                         "WBA=104.39026390934153",       "WCTR=284.37346587769923",
                                         "IAD=26723.774456682386",       "RFG=0.6576216723566987",
                                         "theta0=-36.82559531767392",    "V2A0=-0.3608938796754084",
-                                        "omegaF0=6996.628852115977"};
+                                        "omegaF0=6996.628852115977", "t_max=1200"};
     std::vector<const char*> dopri = sets;
     dopri.push_back("integrator=2");
     const Params p = from(sets);

@@ -94,6 +94,10 @@ inline double event_value(EventId e, const Model& m, const State& x, const Aux& 
 // tight orbit tolerance from being met (1e-13 s already stalls orbit_rtol = 1e-13).
 inline constexpr double kEventTimeTol = 1e-15;
 
+// The orbit solver's section coordinates (OrbitSeed::kDim): theta, phi, V2A, omegaF,
+// ramp_elapsed, ramp_from.
+inline constexpr int kSectionDim = 6;
+
 // What both steppers share: the state, the mode, the event handler. Between events the
 // mode is fixed; only `apply_events` changes it, at the located instant, and the step
 // restarts there.
@@ -146,6 +150,55 @@ public:
         Aux a;
     };
     std::vector<LoggedStep>* log = nullptr;
+
+    // The variational equations of a cycle (the orbit solver's Jacobian, Dormand-Prince
+    // only): while `sens` is set, each step carries the derivatives of the state with
+    // respect to the section coordinates z it started from (theta, phi, V2A, omegaF,
+    // ramp_elapsed, ramp_from, as set_section takes them) through the same stages, and
+    // each event applies its saltation matrix. The time since a shift started is a
+    // function of the shift's start time, so the shift's start time and its starting
+    // alpha are carried too: constant between events, reset by an angle-of-attack event.
+    struct Sensitivity {
+        using Dyn = Eigen::Matrix<double, kSectionDim, kDynamicStates>;
+        using Ramp = Eigen::Matrix<double, kSectionDim, 2>;
+        using Row = Eigen::Matrix<double, kSectionDim, 1>;
+        Dyn D;   // d(theta, omega, phi, V2A, omegaF)/dz, a column each
+        Ramp C;  // d(start time of the shift, its starting alpha)/dz, a column each
+        // False once the cycle meets a mode these equations do not follow (the arm held
+        // through the clutch, the flywheel stopping while engaged, two events at once, a
+        // non-finite derivative): the caller then takes finite differences instead.
+        bool ok = true;
+        // The derivative of D at the current state, when the last step's end left it
+        // (first same as last, as for the state).
+        bool K0_valid = false;
+        Dyn K0;
+        // At the arm minimum that ends the cycle: the total derivatives of the state, of
+        // the shift's start and starting alpha, and of the minimum's time.
+        bool at_minimum = false;
+        Dyn D_min;
+        Ramp C_min;
+        Row dt_min;
+    };
+    Sensitivity* sens = nullptr;
+
+    // Starts the variational equations at the state set_section() placed: the identity
+    // on the coordinates, omega = 0 fixed by the section, and the shift's start time
+    // -ramp_elapsed and its starting alpha if a shift is in progress.
+    void start_sensitivity(Sensitivity& s) const {
+        s.D.setZero();
+        s.C.setZero();
+        s.D(0, TH) = 1.0;
+        s.D(1, PHI) = 1.0;
+        s.D(2, V2A) = 1.0;
+        s.D(3, OMF) = 1.0;
+        if (shifting()) {
+            s.C(4, 0) = -1.0;
+            s.C(5, 1) = 1.0;
+        }
+        s.ok = !mode.engaged && !mode.flywheel_held;
+        s.at_minimum = false;
+        s.K0_valid = false;
+    }
 
     // The samples of the logged steps in the order a live run takes them: each step's
     // interior samples, then the state after it. `on_sample(x, a)` gets each.
@@ -265,6 +318,9 @@ public:
         return mode.has_shift() && t_ramp() < m_.p.tAOA ? mode.ramp_from : m_.p.alpha_asc;
     }
 
+    // Whether an angle-of-attack shift is in progress.
+    bool shifting() const { return mode.has_shift() && t_ramp() < m_.p.tAOA; }
+
     void refresh() { a = rhs(mode, t_ramp(), x, f); }
     double t() const { return clock.value(); }
     // Time since the current angle-of-attack shift started.
@@ -275,7 +331,8 @@ protected:
 
     // Dormand-Prince's continuous extension at `tau` into a step of length h, from the
     // step's coefficients r (Dopri5::dense_coefficients).
-    static void dense_at(const std::array<State, 5>& r, double tau, double h, State& out) {
+    template <class M>
+    static void dense_at(const std::array<M, 5>& r, double tau, double h, M& out) {
         const double th = tau / h, th1 = 1.0 - th;
         out = r[0] + th * (r[1] + th1 * (r[2] + th * (r[3] + th1 * r[4])));
     }
@@ -300,6 +357,96 @@ protected:
             if (to_ramp_end > 1e-14 && to_ramp_end < h) return to_ramp_end;
         }
         return h;
+    }
+
+    // The current shift's alpha as a function of its start time and its starting alpha,
+    // at ramp time s of a step that runs inside the shift (`ramp`): d alpha/d start,
+    // d alpha/d from and d alpha/dt. All zero outside a shift.
+    struct AlphaPartials {
+        double start = 0.0, from = 0.0, time = 0.0;
+    };
+    AlphaPartials alpha_partials(const Mode& md, double s, bool ramp) const {
+        AlphaPartials d;
+        if (ramp) {
+            d.time = (md.ramp_to - md.ramp_from) * m_.inv_tAOA;
+            d.start = -d.time;
+            d.from = 1.0 - s * m_.inv_tAOA;
+        }
+        return d;
+    }
+    // The variational equations' right-hand side at a stage: dD/dt for the state xs in
+    // `md` (its angles g and auxiliary quantities as), with sensitivities D and C.
+    Sensitivity::Dyn sens_rhs(const Mode& md, const AlphaPartials& al, const State& xs, const Angles& g, const Aux& as,
+                              const Sensitivity::Dyn& D, const Sensitivity::Ramp& C) const {
+        const Partials d = partials(m_, md, xs, g, as);
+        const Sensitivity::Row dal = al.start * C.col(0) + al.from * C.col(1);
+        Sensitivity::Dyn K;
+        K.col(TH) = D.col(OM);
+        K.col(PHI) = D.col(V2A) * m_.inv_Lt;
+        K.col(OM) = d.dom[D_TH] * D.col(TH) + d.dom[D_OM] * D.col(OM) + d.dom[D_PHI] * D.col(PHI) +
+                    d.dom[D_V2A] * D.col(V2A) + d.dom[D_ALPHA] * dal;
+        K.col(V2A) = d.dv2a[D_TH] * D.col(TH) + d.dv2a[D_OM] * D.col(OM) + d.dv2a[D_PHI] * D.col(PHI) +
+                     d.dv2a[D_V2A] * D.col(V2A) + d.dv2a[D_ALPHA] * dal;
+        if (md.engaged && !md.flywheel_held) K.col(OMF) = m_.n * K.col(OM);
+        else K.col(OMF).setZero();
+        return K;
+    }
+    // The saltation of the sensitivities across the event `fired`, located where the
+    // state before it was x0 (f0, a0 in md0 at ramp time s0 of a step inside a shift if
+    // `ramp`) with sensitivities D, C; x, f and mode are those after it. With the event's
+    // time t*(z) from g(state(t*), t*) = 0 and the event's reset R (omegaF = n omega when
+    // the clutch engages, 0 when the flywheel stops; the shift's start and starting alpha
+    // at a shift), the sensitivities after it are R (D + f0 dt*) + R_t dt* - f dt*.
+    void apply_saltation(Sensitivity& S, EventMask fired, const Mode& md0, double s0, bool ramp, const State& x0,
+                         const State& f0, const Aux& a0) const {
+        const Sensitivity::Dyn D = S.D;
+        const Sensitivity::Ramp C = S.C;
+        const bool one = std::has_single_bit(fired);
+        if (!one || (fired & bit(EV_RELEASE)) || mode.arm_held() || ((fired & bit(EV_FLYWHEEL_STOP)) && md0.engaged) ||
+            ((fired & bit(EV_ENGAGE)) && md0.flywheel_held)) {
+            S.ok = false;
+            return;
+        }
+        const AlphaPartials al = alpha_partials(md0, s0, ramp);
+        Eigen::Matrix<double, kDynamicStates, 1> gD = Eigen::Matrix<double, kDynamicStates, 1>::Zero();
+        Eigen::Matrix<double, 2, 1> gC = Eigen::Matrix<double, 2, 1>::Zero();
+        double gt = 0.0;
+        const auto id = static_cast<EventId>(std::countr_zero(fired));
+        switch (id) {
+            case EV_ENGAGE: gD[OM] = m_.n; gD[OMF] = -1.0; break;
+            case EV_DISENGAGE: {
+                // g = -FC = -(n / RC) (IF n domega/dt + WLOAD RF), engaged.
+                const Partials d = partials(m_, md0, x0, angles(m_, x0[TH], x0[PHI]), a0);
+                const double k = -m_.n * m_.n * m_.p.IF / m_.p.RC;
+                for (int u = 0; u < 4; ++u) gD[u] = k * d.dom[static_cast<std::size_t>(u)];
+                gC << k * d.dom[D_ALPHA] * al.start, k * d.dom[D_ALPHA] * al.from;
+                gt = k * d.dom[D_ALPHA] * al.time;
+                break;
+            }
+            case EV_FLYWHEEL_STOP: gD[OMF] = -1.0; break;
+            case EV_AOA_DESCENT: gD[TH] = 1.0; break;
+            case EV_AOA_ASCENT: gD[TH] = -1.0; break;
+            case EV_ARM_MIN: gD[OM] = 1.0; break;
+            case EV_ARM_MAX: gD[OM] = -1.0; break;
+            default: S.ok = false; return;
+        }
+        const double rate = gD.dot(f0.head<kDynamicStates>()) + gt;
+        const Sensitivity::Row dt = -(D * gD + C * gC) / rate;
+        Sensitivity::Dyn Y = D + dt * f0.head<kDynamicStates>().transpose();  // the state's at the event
+        if (id == EV_ARM_MIN) {
+            S.D_min = Y;
+            S.C_min = C;
+            S.dt_min = dt;
+            S.at_minimum = true;
+        }
+        if (id == EV_ENGAGE) Y.col(OMF) = m_.n * Y.col(OM);
+        if (id == EV_FLYWHEEL_STOP) Y.col(OMF).setZero();
+        S.D = Y - dt * f.head<kDynamicStates>().transpose();
+        if (id == EV_AOA_DESCENT || id == EV_AOA_ASCENT) {
+            S.C.col(0) = dt;
+            S.C.col(1) = al.start * C.col(0) + al.from * C.col(1) + al.time * dt;
+        }
+        if (!std::isfinite(rate) || rate == 0.0 || !S.D.allFinite() || !S.C.allFinite()) S.ok = false;
     }
 
     EventMask active_events(std::array<double, N_EVENTS>& g0) const {
@@ -550,11 +697,29 @@ public:
     // Forget the controller's history after a discontinuity in the state or the mode.
     void restart() { log_err_old_ = kLogErrFloor; }
 
-    EventMask step(double t_stop) {
+    EventMask step(double t_stop) { return sens ? step_impl<true>(t_stop) : step_impl<false>(t_stop); }
+
+    long steps() const { return steps_; }
+
+private:
+    template <bool kSens>
+    EventMask step_impl(double t_stop) {
         std::array<double, N_EVENTS> g0{};
         const EventMask active = active_events(g0);
         const double s = t_ramp();
         n_interior = 0;
+        // The variational equations: whether this step runs inside a shift (steps end at
+        // its end), and the sensitivities' stage derivatives.
+        [[maybe_unused]] const bool ramp = kSens && mode.has_shift() && m_.p.tAOA - s > 1e-14;
+        using Dyn = Sensitivity::Dyn;
+        [[maybe_unused]] const auto sens_at = [&](double tau, const State& xs, const Angles& ga, const Aux& as,
+                                                  const Dyn& D) {
+            return sens_rhs(mode, alpha_partials(mode, s + tau, ramp), xs, ga, as, D, sens->C);
+        };
+        if constexpr (kSens) {
+            if (sens->K0_valid) KS_[0] = sens->K0;
+            else KS_[0] = sens_at(0.0, x, angles(m_, x[TH], x[PHI]), a, sens->D);
+        }
         for (;;) {
             const double h_stop = t_stop - t();
             double h = clip_to_ramp_end(std::min({h_, kMaxStep, h_stop}));
@@ -584,7 +749,8 @@ public:
             double th_n = 0.0, ph_n = 0.0;
             Angles g = angles(m_, tmp[TH], tmp[PHI]);
             Angles g_n = ahead(p3, h * a32, th_n, ph_n);
-            rhs(mode, s + c2 * h, tmp, g, k_[1]);
+            [[maybe_unused]] const Aux a2 = rhs(mode, s + c2 * h, tmp, g, k_[1]);
+            if constexpr (kSens) KS_[1] = sens_at(c2 * h, tmp, g, a2, sens->D + (h * a21) * KS_[0]);
             tmp = p3 + (h * a32) * k_[1];
             tmp[TH] = th_n;
             tmp[PHI] = ph_n;
@@ -593,7 +759,9 @@ public:
             p6 += (h * a62) * k_[1];
             g = g_n;
             g_n = ahead(p4, h * a43, th_n, ph_n);
-            rhs(mode, s + c3 * h, tmp, g, k_[2]);
+            [[maybe_unused]] const Aux a3 = rhs(mode, s + c3 * h, tmp, g, k_[2]);
+            if constexpr (kSens)
+                KS_[2] = sens_at(c3 * h, tmp, g, a3, sens->D + h * (a31 * KS_[0] + a32 * KS_[1]));
             tmp = p4 + (h * a43) * k_[2];
             tmp[TH] = th_n;
             tmp[PHI] = ph_n;
@@ -602,7 +770,9 @@ public:
             p7 += (h * a73) * k_[2];
             g = g_n;
             g_n = ahead(p5, h * a54, th_n, ph_n);
-            rhs(mode, s + c4 * h, tmp, g, k_[3]);
+            [[maybe_unused]] const Aux a4 = rhs(mode, s + c4 * h, tmp, g, k_[3]);
+            if constexpr (kSens)
+                KS_[3] = sens_at(c4 * h, tmp, g, a4, sens->D + h * (a41 * KS_[0] + a42 * KS_[1] + a43 * KS_[2]));
             tmp = p5 + (h * a54) * k_[3];
             tmp[TH] = th_n;
             tmp[PHI] = ph_n;
@@ -610,18 +780,30 @@ public:
             p7 += (h * a74) * k_[3];
             g = g_n;
             g_n = ahead(p6, h * a65, th_n, ph_n);
-            rhs(mode, s + c5 * h, tmp, g, k_[4]);
+            [[maybe_unused]] const Aux a5 = rhs(mode, s + c5 * h, tmp, g, k_[4]);
+            if constexpr (kSens)
+                KS_[4] = sens_at(c5 * h, tmp, g, a5,
+                                 sens->D + h * (a51 * KS_[0] + a52 * KS_[1] + a53 * KS_[2] + a54 * KS_[3]));
             tmp = p6 + (h * a65) * k_[4];
             tmp[TH] = th_n;
             tmp[PHI] = ph_n;
             p7 += (h * a75) * k_[4];
             g = g_n;
             g_n = ahead(p7, h * a76, th_n, ph_n);
-            rhs(mode, s + h, tmp, g, k_[5]);
+            [[maybe_unused]] const Aux a6 = rhs(mode, s + h, tmp, g, k_[5]);
+            if constexpr (kSens)
+                KS_[5] = sens_at(h, tmp, g, a6,
+                                 sens->D + h * (a61 * KS_[0] + a62 * KS_[1] + a63 * KS_[2] + a64 * KS_[3] +
+                                                a65 * KS_[4]));
             State x1 = p7 + (h * a76) * k_[5];
             x1[TH] = th_n;
             x1[PHI] = ph_n;
             Aux a1 = rhs(mode, s + h, x1, g_n, k_[6]);
+            [[maybe_unused]] Dyn D1;
+            if constexpr (kSens) {
+                D1 = sens->D + h * (a71 * KS_[0] + a73 * KS_[2] + a74 * KS_[3] + a75 * KS_[4] + a76 * KS_[5]);
+                KS_[6] = sens_at(h, x1, g_n, a1, D1);
+            }
             const State err =
                 h * (e1 * k_[0] + e3 * k_[2] + e4 * k_[3] + e5 * k_[4] + e6 * k_[5] + e7 * k_[6]);
             double en = 0.0;
@@ -633,6 +815,7 @@ public:
                 // one is flagged as an underflow.
                 if (h < kMinStep) {
                     step_underflow = std::isfinite(en);
+                    if constexpr (kSens) sens->ok = false;
                     return accept_plain(h, x1, a1);
                 }
                 h_ = std::isfinite(en) ? h * std::max(0.2, 0.9 * std::pow(en, -0.2)) : 0.1 * h;
@@ -657,11 +840,18 @@ public:
                 if (interior_samples > 0 || log) dense_coefficients(h, x1);
                 if (interior_samples > 0) sample_interior(h, h, s, mode);
                 accept_plain(h, x1, a1);
+                if constexpr (kSens) {
+                    sens->D = D1;
+                    sens->K0 = KS_[6];
+                    // (not across a shift's end, where the alpha partials drop to zero)
+                    sens->K0_valid = !(ramp && m_.p.tAOA - (s + h) <= 1e-14);
+                }
                 if (log) record(h, h, s, mode);
                 return 0;
             }
 
             dense_coefficients(h, x1);
+            if constexpr (kSens) sens_dense_coefficients(h, D1);
             State f1 = k_[6];
             const auto interpolate = [&](double tau, State& xc) { dense(tau, h, xc); };
             const Mode mode0 = mode;
@@ -674,16 +864,23 @@ public:
                 },
                 interpolate);
             // The step ran to the event, in the mode before it.
-            if (interior_samples > 0) sample_interior(clock.since(t0), h, s, mode0);
-            if (log) record(h, clock.since(t0), s, mode0);
+            const double tau = clock.since(t0);
+            if (interior_samples > 0) sample_interior(tau, h, s, mode0);
+            if (log) record(h, tau, s, mode0);
+            if constexpr (kSens) {
+                // The state, its derivative and the sensitivities just before the event.
+                State xe, fe;
+                dense(tau, h, xe);
+                const Aux ae = rhs(mode0, s + tau, xe, fe);
+                dense_at(rS_, tau, h, sens->D);
+                sens->K0_valid = false;
+                apply_saltation(*sens, fired, mode0, s + tau, ramp, xe, fe, ae);
+            }
             restart();
             return fired;
         }
     }
 
-    long steps() const { return steps_; }
-
-private:
     double rtol_, atol_;
     double h_ = kFirstStep;  // proposal for the next step
     // log2 of the last accepted step's error norm, at least log2(1e-4) (1e-4 as in DOPRI5).
@@ -692,6 +889,18 @@ private:
     long steps_ = 0;
     std::array<State, 7> k_;
     std::array<State, 5> r_;
+    // The sensitivities' stage derivatives and dense output (while `sens` is set).
+    std::array<Sensitivity::Dyn, 7> KS_;
+    std::array<Sensitivity::Dyn, 5> rS_;
+
+    // The dense output of the sensitivities, as dense_coefficients() for the state.
+    void sens_dense_coefficients(double h, const Sensitivity::Dyn& D1) {
+        rS_[0] = sens->D;
+        rS_[1] = D1 - sens->D;
+        rS_[2] = h * KS_[0] - rS_[1];
+        rS_[3] = rS_[1] - h * KS_[6] - rS_[2];
+        rS_[4] = h * (d1 * KS_[0] + d3 * KS_[2] + d4 * KS_[3] + d5 * KS_[4] + d6 * KS_[5] + d7 * KS_[6]);
+    }
 
     // Dense output coefficients of the step just taken (DOPRI5's contd5), and the
     // interpolant at `tau` into the step of length h.

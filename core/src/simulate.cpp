@@ -391,6 +391,7 @@ double section_distance(const State& a, const State& b, double Ta, double Tb) {
 
 // The section coordinates of the orbit solver: theta, phi, V2A, omegaF at an arm minimum
 // (omega = 0 there by definition).
+static_assert(kSectionDim == OrbitSeed::kDim);
 using Vec4 = Eigen::Matrix<double, OrbitSeed::kDim, 1>;
 using Mat4 = Eigen::Matrix<double, OrbitSeed::kDim, OrbitSeed::kDim>;
 
@@ -595,6 +596,10 @@ struct Cycle {
     bool interior = false;  // its extremes include the steps' interior samples
     bool logged = false;    // its steps are in `log`, to be sampled inside if it is reported
     StepLog log;
+    // The map's Jacobian at z from the cycle's variational equations, when asked for and
+    // the cycle stayed in the modes they follow (has_J).
+    bool has_J = false;
+    Mat4 J = Mat4::Zero();
 };
 
 // How a cycle samples its extremes: not at all (a cycle that is never reported: a
@@ -606,13 +611,22 @@ enum class Sampling { none, inside, logged };
 // `max_period`: a cycle that has not reached the next minimum by then has failed (a trial
 // step or a perturbation of Newton's that fell into another regime, such as an arm held
 // for good), instead of running on to the no-oscillation limit or t_max.
+// `jacobian`: the cycle also integrates its variational equations (Dormand-Prince only),
+// for c.J.
 template <class In>
 std::optional<Failure> return_map(const Model& m, In& in, Budget& budget, const Vec4& z, Cycle& c,
-                                  Sampling sampling = Sampling::none, double max_period = kInf) {
+                                  Sampling sampling = Sampling::none, double max_period = kInf,
+                                  bool jacobian = false) {
     budget.spent += in.t();
     place(in, z);
     in.restart_at_section();
+    c.has_J = false;
     if (auto bad = check_state(in)) return bad;
+    StepperBase::Sensitivity sens;
+    if (In::kAdaptive && jacobian) {
+        in.start_sensitivity(sens);
+        if (sens.ok) in.sens = &sens;
+    }
     c.sums = Sums{};
     c.rec = Recorder{&m, c.rec.trace};
     c.interior = sampling == Sampling::inside;
@@ -640,6 +654,8 @@ std::optional<Failure> return_map(const Model& m, In& in, Budget& budget, const 
     auto bad = to_next_minimum(in, std::min(limit, max_period), rec);
     in.interior_samples = 0;
     in.log = nullptr;
+    const bool with_J = in.sens != nullptr;
+    in.sens = nullptr;
     if (bad && max_period < limit && in.t() >= max_period)
         bad = Failure{Status::not_converged, "a cycle of Newton's iteration took longer than " + fmt(max_period) +
                                                  " s, " + fmt(kCycleLimit) + " times the period it started from"};
@@ -648,6 +664,26 @@ std::optional<Failure> return_map(const Model& m, In& in, Budget& budget, const 
         return Failure{Status::not_converged, "the orbit reached its next arm minimum in another mode"};
     c.z1 = section_of(in);
     c.sums.add(in.clock.since(Clock{}), in.x);
+    if (with_J && sens.ok && sens.at_minimum) {
+        // The section coordinates at the minimum: the state's, and the shift's elapsed
+        // time (t* minus its start) and starting alpha while it is in progress.
+        c.J.row(0) = sens.D_min.col(TH).transpose();
+        c.J.row(1) = sens.D_min.col(PHI).transpose();
+        c.J.row(2) = sens.D_min.col(V2A).transpose();
+        c.J.row(3) = sens.D_min.col(OMF).transpose();
+        if (in.shifting()) {
+            c.J.row(4) = (sens.dt_min - sens.C_min.col(0)).transpose();
+            c.J.row(5) = sens.C_min.col(1).transpose();
+        } else {
+            c.J.row(4).setZero();
+            c.J.row(5).setZero();
+        }
+        // As the finite differences do: a coordinate the map returns bit for bit is
+        // pinned by the mode, and its column is never used.
+        for (int j = 0; j < OrbitSeed::kDim; ++j)
+            if (c.z1[j] == z[j]) c.J.col(j).setZero();
+        c.has_J = c.J.allFinite();
+    }
     return std::nullopt;
 }
 
@@ -848,7 +884,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
 
     Cycle c{m};
     if (coarse) set_coarse();
-    if (auto bad = return_map(m, in, budget, z, c, coarse ? Sampling::none : Sampling::logged)) {
+    if (auto bad = return_map(m, in, budget, z, c, coarse ? Sampling::none : Sampling::logged, kInf, !have_J)) {
         if (use_warm && !retry) return cold(budget.total(in));
         return march(0, "the first cycle failed: " + bad->message, true);
     }
@@ -870,6 +906,10 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         }
         return std::nullopt;
     };
+    if (!have_J && c.has_J) {
+        J = c.J;
+        have_J = true;
+    }
     if (!have_J)
         if (auto bad = fd_jacobian(z, c)) {
             if (use_warm && !retry) return cold(budget.total(in));
@@ -901,7 +941,12 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
             keep_J = residual <= kCoarseSwitch;
             if (keep_J) z += step;
             in.set_tolerances(p.ode_rtol, p.ode_atol);
-            if (auto bad = return_map(m, in, budget, z, c)) return march(iterations, bad->message, true);
+            if (auto bad = return_map(m, in, budget, z, c, Sampling::none, kInf, true))
+                return march(iterations, bad->message, true);
+            if (c.has_J) {
+                J = c.J;
+                keep_J = true;
+            }
             r = c.z1 - z;
             continue;
         }
@@ -925,9 +970,14 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         }
         if (iterations >= max_iter || !std::isfinite(residual)) {
             if (use_warm && !retry) return cold(budget.total(in));
+            // No step at all: I - J is singular, a multiplier of exactly 1 (the flywheel
+            // that the arm never catches moves by the same amount whatever it starts at).
             return march(iterations,
-                         "Newton's method on the return map did not converge in " + std::to_string(iterations) +
-                             " iterations (estimated distance " + fmt(residual) + ")",
+                         std::isfinite(residual)
+                             ? "Newton's method on the return map did not converge in " + std::to_string(iterations) +
+                                   " iterations (estimated distance " + fmt(residual) + ")"
+                             : "Newton's method on the return map found no step after " + std::to_string(iterations) +
+                                   " iterations: the map's Jacobian has a multiplier of 1",
                          true);
         }
         ++iterations;
@@ -990,7 +1040,11 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         const Vec4 dzs = dz.cwiseQuotient(scale);
         if (stalled) {
             ++refreshes;
-            if (auto bad = fd_jacobian(z + dz, cn)) {
+            // The cycle from z + dz again, with its variational equations (the same cycle
+            // to the last bit), or else finite differences there.
+            Cycle cv{m};
+            if (!return_map(m, in, budget, z + dz, cv, Sampling::none, kInf, true) && cv.has_J) J = cv.J;
+            else if (auto bad = fd_jacobian(z + dz, cn)) {
                 if (use_warm && !retry) return cold(budget.total(in));
                 return march(iterations, "a finite-difference cycle failed: " + bad->message, true);
             }
