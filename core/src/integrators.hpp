@@ -15,6 +15,7 @@
 #include <bit>
 #include <cstdint>
 #include <cmath>
+#include <complex>
 #include <limits>
 #include <vector>
 
@@ -172,6 +173,8 @@ public:
         // (first same as last, as for the state).
         bool K0_valid = false;
         Dyn K0;
+        Partials d0{};  // the partials there
+        double growth = 0.0;  // log of the growth of D's fast part (Dopri5::sens_growth)
         // At the arm minimum that ends the cycle: the total derivatives of the state, of
         // the shift's start and starting alpha, and of the minimum's time.
         bool at_minimum = false;
@@ -198,6 +201,7 @@ public:
         s.ok = !mode.engaged && !mode.flywheel_held;
         s.at_minimum = false;
         s.K0_valid = false;
+        s.growth = 0.0;
     }
 
     // The samples of the logged steps in the order a live run takes them: each step's
@@ -328,6 +332,7 @@ public:
 
 protected:
     const Model& m_;
+    mutable Partials last_d_{};  // at the last sens_rhs() call  // dV2A'/dV2A at the last sens_rhs() call
 
     // Dormand-Prince's continuous extension at `tau` into a step of length h, from the
     // step's coefficients r (Dopri5::dense_coefficients).
@@ -379,6 +384,7 @@ protected:
     Sensitivity::Dyn sens_rhs(const Mode& md, const AlphaPartials& al, const State& xs, const Angles& g, const Aux& as,
                               const Sensitivity::Dyn& D, const Sensitivity::Ramp& C) const {
         const Partials d = partials(m_, md, xs, g, as);
+        last_d_ = d;
         const Sensitivity::Row dal = al.start * C.col(0) + al.from * C.col(1);
         Sensitivity::Dyn K;
         K.col(TH) = D.col(OM);
@@ -712,13 +718,19 @@ private:
         // its end), and the sensitivities' stage derivatives.
         [[maybe_unused]] const bool ramp = kSens && mode.has_shift() && m_.p.tAOA - s > 1e-14;
         using Dyn = Sensitivity::Dyn;
+        [[maybe_unused]] Partials pd0{}, pd1{};
         [[maybe_unused]] const auto sens_at = [&](double tau, const State& xs, const Angles& ga, const Aux& as,
                                                   const Dyn& D) {
             return sens_rhs(mode, alpha_partials(mode, s + tau, ramp), xs, ga, as, D, sens->C);
         };
         if constexpr (kSens) {
-            if (sens->K0_valid) KS_[0] = sens->K0;
-            else KS_[0] = sens_at(0.0, x, angles(m_, x[TH], x[PHI]), a, sens->D);
+            if (sens->K0_valid) {
+                KS_[0] = sens->K0;
+                pd0 = sens->d0;
+            } else {
+                KS_[0] = sens_at(0.0, x, angles(m_, x[TH], x[PHI]), a, sens->D);
+                pd0 = last_d_;
+            }
         }
         for (;;) {
             const double h_stop = t_stop - t();
@@ -803,6 +815,7 @@ private:
             if constexpr (kSens) {
                 D1 = sens->D + h * (a71 * KS_[0] + a73 * KS_[2] + a74 * KS_[3] + a75 * KS_[4] + a76 * KS_[5]);
                 KS_[6] = sens_at(h, x1, g_n, a1, D1);
+                pd1 = last_d_;
             }
             const State err =
                 h * (e1 * k_[0] + e3 * k_[2] + e4 * k_[3] + e5 * k_[4] + e6 * k_[5] + e7 * k_[6]);
@@ -822,6 +835,16 @@ private:
                 continue;
             }
             ++steps_;
+            // The state's error control keeps its own fast modes in check, not the
+            // sensitivities': where h times a fast mode of the arm's and the kite's
+            // velocities (an eigenvalue of d(omega', V2A')/d(omega, V2A)) leaves
+            // Dormand-Prince's stability region, D grows by |R(h lambda)| a step while the
+            // state, resting on its slow manifold, does not show it. Such growth is
+            // summed over the cycle; beyond kSensGrowth the derivatives are not trusted.
+            if constexpr (kSens) {
+                sens->growth += std::max(sens_growth(h, pd0), sens_growth(h, pd1));
+                if (sens->growth > kSensGrowth) sens->ok = false;
+            }
             // Lund's PI controller as in DOPRI5 (beta = 0.04):
             // fac = en^(0.2 - 0.75 beta) err_old^(-beta) / 0.9, from one logarithm and one
             // exponential (two pow() calls took 4 % of the orbit method's time), both base 2
@@ -843,6 +866,7 @@ private:
                 if constexpr (kSens) {
                     sens->D = D1;
                     sens->K0 = KS_[6];
+                    sens->d0 = pd1;
                     // (not across a shift's end, where the alpha partials drop to zero)
                     sens->K0_valid = !(ramp && m_.p.tAOA - (s + h) <= 1e-14);
                 }
@@ -891,6 +915,23 @@ private:
     std::array<State, 5> r_;
     // The sensitivities' stage derivatives and dense output (while `sens` is set).
     std::array<Sensitivity::Dyn, 7> KS_;
+    // log max(1, |R(h lambda)|) over the eigenvalues lambda of the velocities' block of
+    // the Jacobian, for Dormand-Prince's R(z) = sum_k<=5 z^k/k! + z^6/600.
+    static double sens_growth(double h, const Partials& d) {
+        const double a = h * d.dom[D_OM], b = h * d.dom[D_V2A], c = h * d.dv2a[D_OM], e = h * d.dv2a[D_V2A];
+        const double mean = 0.5 * (a + e), disc = 0.25 * (a - e) * (a - e) + b * c;
+        const std::complex<double> root = disc >= 0.0 ? std::complex<double>(std::sqrt(disc), 0.0)
+                                                      : std::complex<double>(0.0, std::sqrt(-disc));
+        double g = 0.0;
+        for (const std::complex<double> z : {mean + root, mean - root}) {
+            const std::complex<double> R =
+                1.0 + z * (1.0 + z * (0.5 + z * (1.0 / 6 + z * (1.0 / 24 + z * (1.0 / 120 + z * (1.0 / 600))))));
+            g = std::max(g, 0.5 * std::log(std::norm(R)));
+        }
+        return std::isfinite(g) ? g : kSensGrowth + 1.0;
+    }
+    // ln 10: the sensitivities' fast part may grow tenfold over a cycle.
+    static constexpr double kSensGrowth = 2.302585092994046;
     std::array<Sensitivity::Dyn, 5> rS_;
 
     // The dense output of the sensitivities, as dense_coefficients() for the state.

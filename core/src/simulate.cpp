@@ -720,8 +720,8 @@ constexpr double kTrustMax = 1.0;
 // on average, but its coarse map is rough enough for Newton to wander: 15 iterations on
 // a test design that takes 8, and a stable fixed point on the design whose only orbit
 // found at 1e-4 is unstable.)
-constexpr double kCoarseTol = 1e-4;
-constexpr double kCoarseSwitch = 3e-5;
+constexpr double kCoarseTol = 3e-4;
+constexpr double kCoarseSwitch = 1e-3;
 constexpr int kRefreshes = 3;
 constexpr int kWarmupCycles = 1;
 // The fallback march hands the orbit back to Newton's method at this estimated distance
@@ -1149,6 +1149,36 @@ Result simulate(const Params& p, Method method, std::vector<TraceRow>* trace, co
     if (trace && !is_success(r.status)) trace->resize(trace_start);
     if (out && !is_success(r.status)) *out = OrbitSeed{};
     return r;
+}
+
+std::optional<std::array<double, OrbitSeed::kDim * OrbitSeed::kDim>> return_map_jacobian(
+    const Params& p, const std::array<double, OrbitSeed::kDim>& z0, JacobianBy by, double step) {
+    const Model m(p);
+    Dopri5 in(m);
+    Budget budget;
+    const Vec4 z = to_vec(z0);
+    Cycle c{m};
+    if (return_map(m, in, budget, z, c, Sampling::none, kInf, by == JacobianBy::variational)) return std::nullopt;
+    Mat4 J = Mat4::Zero();
+    if (by == JacobianBy::variational) {
+        if (!c.has_J) return std::nullopt;
+        J = c.J;
+    } else {
+        Cycle cp{m}, cm{m};
+        for (int j = 0; j < OrbitSeed::kDim; ++j) {
+            if (c.z1[j] == z[j]) continue;  // pinned, as the orbit solver treats it
+            const double dz = step * std::max(std::abs(z[j]), 1.0);
+            Vec4 zp = z, zm = z;
+            zp[j] += dz;
+            zm[j] -= dz;
+            if (return_map(m, in, budget, zp, cp) || return_map(m, in, budget, zm, cm)) return std::nullopt;
+            J.col(j) = (cp.z1 - cm.z1) / (2.0 * dz);
+        }
+    }
+    std::array<double, OrbitSeed::kDim * OrbitSeed::kDim> out{};
+    for (int i = 0; i < OrbitSeed::kDim; ++i)
+        for (int j = 0; j < OrbitSeed::kDim; ++j) out[static_cast<std::size_t>(i * OrbitSeed::kDim + j)] = J(i, j);
+    return out;
 }
 
 void write_trace_csv(std::ostream& out, const std::vector<TraceRow>& rows) {
