@@ -161,6 +161,9 @@ public:
     // alpha are carried too: constant between events, reset by an angle-of-attack event.
     struct Sensitivity {
         using Dyn = Eigen::Matrix<double, kSectionDim, kDynamicStates>;
+        // Its columns theta, omega, phi, V2A: the ones the stages need (omegaF enters no
+        // right-hand side, and its own derivative is n times omega's, engaged, or 0).
+        using Act = Eigen::Matrix<double, kSectionDim, 4>;
         using Ramp = Eigen::Matrix<double, kSectionDim, 2>;
         using Row = Eigen::Matrix<double, kSectionDim, 1>;
         Dyn D;   // d(theta, omega, phi, V2A, omegaF)/dz, a column each
@@ -172,7 +175,7 @@ public:
         // The derivative of D at the current state, when the last step's end left it
         // (first same as last, as for the state).
         bool K0_valid = false;
-        Dyn K0;
+        Act K0;
         Partials d0{};  // the partials there
         double growth = 0.0;  // log of the growth of D's fast part (Dopri5::sens_growth)
         // At the arm minimum that ends the cycle: the total derivatives of the state, of
@@ -381,20 +384,18 @@ protected:
     }
     // The variational equations' right-hand side at a stage: dD/dt for the state xs in
     // `md` (its angles g and auxiliary quantities as), with sensitivities D and C.
-    Sensitivity::Dyn sens_rhs(const Mode& md, const AlphaPartials& al, const State& xs, const Angles& g, const Aux& as,
-                              const Sensitivity::Dyn& D, const Sensitivity::Ramp& C) const {
+    [[gnu::always_inline]] Sensitivity::Act sens_rhs(const Mode& md, const AlphaPartials& al, const State& xs, const Angles& g, const Aux& as,
+                              const Sensitivity::Act& D, const Sensitivity::Ramp& C) const {
         const Partials d = partials(m_, md, xs, g, as);
         last_d_ = d;
         const Sensitivity::Row dal = al.start * C.col(0) + al.from * C.col(1);
-        Sensitivity::Dyn K;
+        Sensitivity::Act K;
         K.col(TH) = D.col(OM);
         K.col(PHI) = D.col(V2A) * m_.inv_Lt;
         K.col(OM) = d.dom[D_TH] * D.col(TH) + d.dom[D_OM] * D.col(OM) + d.dom[D_PHI] * D.col(PHI) +
                     d.dom[D_V2A] * D.col(V2A) + d.dom[D_ALPHA] * dal;
         K.col(V2A) = d.dv2a[D_TH] * D.col(TH) + d.dv2a[D_OM] * D.col(OM) + d.dv2a[D_PHI] * D.col(PHI) +
                      d.dv2a[D_V2A] * D.col(V2A) + d.dv2a[D_ALPHA] * dal;
-        if (md.engaged && !md.flywheel_held) K.col(OMF) = m_.n * K.col(OM);
-        else K.col(OMF).setZero();
         return K;
     }
     // The saltation of the sensitivities across the event `fired`, located where the
@@ -718,9 +719,18 @@ private:
         // its end), and the sensitivities' stage derivatives.
         [[maybe_unused]] const bool ramp = kSens && mode.has_shift() && m_.p.tAOA - s > 1e-14;
         using Dyn = Sensitivity::Dyn;
+        using Act = Sensitivity::Act;
         [[maybe_unused]] Partials pd0{}, pd1{};
+        // The stages' sensitivities start from D0; omegaF's column follows omega's: a
+        // step's change of it is n times omega's while engaged, none otherwise.
+        [[maybe_unused]] const Act D0 = kSens ? Act(sens->D.leftCols<4>()) : Act();
+        [[maybe_unused]] const bool geared = mode.engaged && !mode.flywheel_held;  // the step's mode
+        [[maybe_unused]] const auto omegaF_column = [&](const auto& om_col) -> Sensitivity::Row {
+            if (geared) return sens->D.col(OMF) + m_.n * (om_col - sens->D.col(OM));
+            return sens->D.col(OMF);
+        };
         [[maybe_unused]] const auto sens_at = [&](double tau, const State& xs, const Angles& ga, const Aux& as,
-                                                  const Dyn& D) {
+                                                  const Act& D) {
             return sens_rhs(mode, alpha_partials(mode, s + tau, ramp), xs, ga, as, D, sens->C);
         };
         if constexpr (kSens) {
@@ -728,7 +738,7 @@ private:
                 KS_[0] = sens->K0;
                 pd0 = sens->d0;
             } else {
-                KS_[0] = sens_at(0.0, x, angles(m_, x[TH], x[PHI]), a, sens->D);
+                KS_[0] = sens_at(0.0, x, angles(m_, x[TH], x[PHI]), a, sens->D.leftCols<4>());
                 pd0 = last_d_;
             }
         }
@@ -762,7 +772,7 @@ private:
             Angles g = angles(m_, tmp[TH], tmp[PHI]);
             Angles g_n = ahead(p3, h * a32, th_n, ph_n);
             [[maybe_unused]] const Aux a2 = rhs(mode, s + c2 * h, tmp, g, k_[1]);
-            if constexpr (kSens) KS_[1] = sens_at(c2 * h, tmp, g, a2, sens->D + (h * a21) * KS_[0]);
+            if constexpr (kSens) KS_[1] = sens_at(c2 * h, tmp, g, a2, D0 + (h * a21) * KS_[0]);
             tmp = p3 + (h * a32) * k_[1];
             tmp[TH] = th_n;
             tmp[PHI] = ph_n;
@@ -773,7 +783,7 @@ private:
             g_n = ahead(p4, h * a43, th_n, ph_n);
             [[maybe_unused]] const Aux a3 = rhs(mode, s + c3 * h, tmp, g, k_[2]);
             if constexpr (kSens)
-                KS_[2] = sens_at(c3 * h, tmp, g, a3, sens->D + h * (a31 * KS_[0] + a32 * KS_[1]));
+                KS_[2] = sens_at(c3 * h, tmp, g, a3, D0 + h * (a31 * KS_[0] + a32 * KS_[1]));
             tmp = p4 + (h * a43) * k_[2];
             tmp[TH] = th_n;
             tmp[PHI] = ph_n;
@@ -784,7 +794,7 @@ private:
             g_n = ahead(p5, h * a54, th_n, ph_n);
             [[maybe_unused]] const Aux a4 = rhs(mode, s + c4 * h, tmp, g, k_[3]);
             if constexpr (kSens)
-                KS_[3] = sens_at(c4 * h, tmp, g, a4, sens->D + h * (a41 * KS_[0] + a42 * KS_[1] + a43 * KS_[2]));
+                KS_[3] = sens_at(c4 * h, tmp, g, a4, D0 + h * (a41 * KS_[0] + a42 * KS_[1] + a43 * KS_[2]));
             tmp = p5 + (h * a54) * k_[3];
             tmp[TH] = th_n;
             tmp[PHI] = ph_n;
@@ -795,7 +805,7 @@ private:
             [[maybe_unused]] const Aux a5 = rhs(mode, s + c5 * h, tmp, g, k_[4]);
             if constexpr (kSens)
                 KS_[4] = sens_at(c5 * h, tmp, g, a5,
-                                 sens->D + h * (a51 * KS_[0] + a52 * KS_[1] + a53 * KS_[2] + a54 * KS_[3]));
+                                 D0 + h * (a51 * KS_[0] + a52 * KS_[1] + a53 * KS_[2] + a54 * KS_[3]));
             tmp = p6 + (h * a65) * k_[4];
             tmp[TH] = th_n;
             tmp[PHI] = ph_n;
@@ -805,7 +815,7 @@ private:
             [[maybe_unused]] const Aux a6 = rhs(mode, s + h, tmp, g, k_[5]);
             if constexpr (kSens)
                 KS_[5] = sens_at(h, tmp, g, a6,
-                                 sens->D + h * (a61 * KS_[0] + a62 * KS_[1] + a63 * KS_[2] + a64 * KS_[3] +
+                                 D0 + h * (a61 * KS_[0] + a62 * KS_[1] + a63 * KS_[2] + a64 * KS_[3] +
                                                 a65 * KS_[4]));
             State x1 = p7 + (h * a76) * k_[5];
             x1[TH] = th_n;
@@ -813,8 +823,9 @@ private:
             Aux a1 = rhs(mode, s + h, x1, g_n, k_[6]);
             [[maybe_unused]] Dyn D1;
             if constexpr (kSens) {
-                D1 = sens->D + h * (a71 * KS_[0] + a73 * KS_[2] + a74 * KS_[3] + a75 * KS_[4] + a76 * KS_[5]);
-                KS_[6] = sens_at(h, x1, g_n, a1, D1);
+                D1.leftCols<4>() = D0 + h * (a71 * KS_[0] + a73 * KS_[2] + a74 * KS_[3] + a75 * KS_[4] + a76 * KS_[5]);
+                D1.col(OMF) = omegaF_column(D1.col(OM));
+                KS_[6] = sens_at(h, x1, g_n, a1, D1.leftCols<4>());
                 pd1 = last_d_;
             }
             const State err =
@@ -842,7 +853,7 @@ private:
             // state, resting on its slow manifold, does not show it. Such growth is
             // summed over the cycle; beyond kSensGrowth the derivatives are not trusted.
             if constexpr (kSens) {
-                sens->growth += std::max(sens_growth(h, pd0), sens_growth(h, pd1));
+                sens->growth += sens_growth(h, pd1);  // at the step's end (its start: the last step's end)
                 if (sens->growth > kSensGrowth) sens->ok = false;
             }
             // Lund's PI controller as in DOPRI5 (beta = 0.04):
@@ -896,7 +907,10 @@ private:
                 State xe, fe;
                 dense(tau, h, xe);
                 const Aux ae = rhs(mode0, s + tau, xe, fe);
-                dense_at(rS_, tau, h, sens->D);
+                Act De;
+                dense_at(rS_, tau, h, De);
+                sens->D.col(OMF) = omegaF_column(De.col(OM));
+                sens->D.leftCols<4>() = De;
                 sens->K0_valid = false;
                 apply_saltation(*sens, fired, mode0, s + tau, ramp, xe, fe, ae);
             }
@@ -914,7 +928,7 @@ private:
     std::array<State, 7> k_;
     std::array<State, 5> r_;
     // The sensitivities' stage derivatives and dense output (while `sens` is set).
-    std::array<Sensitivity::Dyn, 7> KS_;
+    std::array<Sensitivity::Act, 7> KS_;
     // log max(1, |R(h lambda)|) over the eigenvalues lambda of the velocities' block of
     // the Jacobian, for Dormand-Prince's R(z) = sum_k<=5 z^k/k! + z^6/600.
     static double sens_growth(double h, const Partials& d) {
@@ -926,18 +940,19 @@ private:
         for (const std::complex<double> z : {mean + root, mean - root}) {
             const std::complex<double> R =
                 1.0 + z * (1.0 + z * (0.5 + z * (1.0 / 6 + z * (1.0 / 24 + z * (1.0 / 120 + z * (1.0 / 600))))));
-            g = std::max(g, 0.5 * std::log(std::norm(R)));
+            const double n2 = std::norm(R);
+            if (!(n2 <= 1.0)) g = std::max(g, 0.5 * std::log(n2));
         }
         return std::isfinite(g) ? g : kSensGrowth + 1.0;
     }
     // ln 10: the sensitivities' fast part may grow tenfold over a cycle.
     static constexpr double kSensGrowth = 2.302585092994046;
-    std::array<Sensitivity::Dyn, 5> rS_;
+    std::array<Sensitivity::Act, 5> rS_;
 
     // The dense output of the sensitivities, as dense_coefficients() for the state.
     void sens_dense_coefficients(double h, const Sensitivity::Dyn& D1) {
-        rS_[0] = sens->D;
-        rS_[1] = D1 - sens->D;
+        rS_[0] = sens->D.leftCols<4>();
+        rS_[1] = D1.leftCols<4>() - rS_[0];
         rS_[2] = h * KS_[0] - rS_[1];
         rS_[3] = rS_[1] - h * KS_[6] - rS_[2];
         rS_[4] = h * (d1 * KS_[0] + d3 * KS_[2] + d4 * KS_[3] + d5 * KS_[4] + d6 * KS_[5] + d7 * KS_[6]);

@@ -243,11 +243,10 @@ inline Aux evaluate(const Model& m, const Mode& mode, double t_ramp, const State
     return evaluate(m, mode, t_ramp, x, angles(m, x[TH], x[PHI]), dx);
 }
 
-// Partial derivatives of the arm's moment M and of the accelerations domega/dt and
-// dV2A/dt with respect to theta, omega, phi, V2A and the angle of attack alpha, in that
-// order, at the state `x` whose right-hand side `evaluate` returned `a` (`g` =
-// angles(m, x[TH], x[PHI])). omegaF enters none of them. For the orbit solver's
-// variational equations.
+// Partial derivatives of the accelerations domega/dt and dV2A/dt with respect to theta,
+// omega, phi, V2A and the angle of attack alpha, in that order, at the state `x` whose
+// right-hand side `evaluate` returned `a` (`g` = angles(m, x[TH], x[PHI])). omegaF enters
+// neither. For the orbit solver's variational equations.
 //
 // The aerodynamics depend on the state through the relative wind (wx, VKz) and phi
 // alone: VKx = -RA omega sin(theta) - V2A sin(phi) and VKz = RA omega cos(theta) + V2A
@@ -257,62 +256,52 @@ inline Aux evaluate(const Model& m, const Mode& mode, double t_ramp, const State
 // taken with respect to wx, VKz, alpha and phi once, and then composed with the
 // kinematics for each state.
 struct Partials {
-    std::array<double, 5> dM, dom, dv2a;
+    std::array<double, 5> dom, dv2a;
 };
 enum PartialIndex : int { D_TH = 0, D_OM, D_PHI, D_V2A, D_ALPHA };
-inline Partials partials(const Model& m, const Mode& mode, const State& x, const Angles& g, const Aux& a) {
+[[gnu::always_inline]] inline Partials partials(const Model& m, const Mode& mode, const State& x, const Angles& g,
+                                                const Aux& a) {
     const Params& p = m.p;
     const double s_th = g.s_th, c_th = g.c_th, s_ph = g.s_ph, c_ph = g.c_ph;
     const double s_pt = s_ph * c_th - c_ph * s_th, c_pt = c_ph * c_th + s_ph * s_th;
     const double om = x[OM], v2a = x[V2A];
     const double wx = a.V - a.VKx, wz = a.VKz;
-    const double VR2 = a.VR * a.VR;
     const double inv_VR = a.VR > 0.0 ? 1.0 / a.VR : 0.0;
     const double c_g = a.VR > 0.0 ? wx * inv_VR : 1.0, s_g = wz * inv_VR;
     const double s_pg = s_ph * c_g + c_ph * s_g, c_pg = c_ph * c_g - s_ph * s_g;
-    const double q = m.half_rho_A * VR2;
+    const double q = m.half_rho_A * (a.VR * a.VR);
     const double P = -a.FDK * s_pg + a.FLK * c_pg, Q = a.FDK * c_pg + a.FLK * s_pg;
-    // d gamma = (wx dVKz - VKz dwx) / VR^2, dq = rho AK (wx dwx + VKz dVKz) / 1,
+    // d gamma = (wx dVKz - VKz dwx) / VR^2, dq = rho AK (wx dwx + VKz dVKz),
     // dCL = cl_slope (dalpha - dgamma), dCD = 2 CL k dCL, d(phi + gamma) = dphi + dgamma.
     const double inv_VR2 = inv_VR * inv_VR;
     const double gam_wx = -wz * inv_VR2, gam_wz = wx * inv_VR2;
-    const double q_wx = 2.0 * m.half_rho_A * wx, q_wz = 2.0 * m.half_rho_A * wz;
+    const double rho_A = 2.0 * m.half_rho_A;
     const double dCD_dCL = 2.0 * a.CL * m.k_induced;
-    const double Pq = -a.CD * s_pg + a.CL * c_pg, PL = q * (c_pg - dCD_dCL * s_pg);
-    const double Qq = a.CD * c_pg + a.CL * s_pg, QL = q * (s_pg + dCD_dCL * c_pg);
-    // By wx, VKz, alpha and phi (through phi + gamma only).
-    const double P_wx = Pq * q_wx - PL * m.cl_slope * gam_wx - Q * gam_wx;
-    const double P_wz = Pq * q_wz - PL * m.cl_slope * gam_wz - Q * gam_wz;
-    const double P_al = PL * m.cl_slope, P_ph = -Q;
-    const double Q_wx = Qq * q_wx - QL * m.cl_slope * gam_wx + P * gam_wx;
-    const double Q_wz = Qq * q_wz - QL * m.cl_slope * gam_wz + P * gam_wz;
-    const double Q_al = QL * m.cl_slope, Q_ph = P;
+    const double Pq = rho_A * (a.CL * c_pg - a.CD * s_pg), PL = m.cl_slope * q * (c_pg - dCD_dCL * s_pg);
+    const double Qq = rho_A * (a.CD * c_pg + a.CL * s_pg), QL = m.cl_slope * q * (s_pg + dCD_dCL * c_pg);
+    // By wx, VKz and alpha, and phi through phi + gamma.
+    const double P_wx = Pq * wx - (PL + Q) * gam_wx, P_wz = Pq * wz - (PL + Q) * gam_wz;
+    const double Q_wx = Qq * wx - (QL - P) * gam_wx, Q_wz = Qq * wz - (QL - P) * gam_wz;
     // The relative wind by each state: wx = V - VKx (V by phi alone), VKz.
     const double RA = p.RA;
     const double dV_dph = a.V > 0.0 ? a.V * c_ph / (7.0 * s_ph) : 0.0;
-    const std::array<double, 4> wx_u{RA * om * c_th, RA * s_th, dV_dph + v2a * c_ph, s_ph};
-    const std::array<double, 4> wz_u{-RA * om * s_th, RA * c_th, -v2a * s_ph, c_ph};
-    std::array<double, 5> dP{}, dQ{};
-    for (std::size_t u = 0; u < 4; ++u) {
-        dP[u] = P_wx * wx_u[u] + P_wz * wz_u[u];
-        dQ[u] = Q_wx * wx_u[u] + Q_wz * wz_u[u];
-    }
-    dP[D_PHI] += P_ph + p.WK * s_ph;
-    dQ[D_PHI] += Q_ph - p.WK * c_ph;
-    dQ[D_V2A] += 2.0 * m.mK * v2a * m.inv_Lt;
-    dP[D_ALPHA] = P_al;
-    dQ[D_ALPHA] = Q_al;
-    // M = Ft RA sin(phi - theta) - K RC^2 (theta - theta_K0) + weight_moment cos(theta).
-    const double inv_I = mode.engaged ? m.inv_I_eng : m.inv_I_idle;
-    const double Ft_arm = a.Ft * RA * c_pt;
-    Partials d{};
-    for (std::size_t u = 0; u < 5; ++u) {
-        d.dv2a[u] = dP[u] * m.inv_mK;
-        d.dM[u] = dQ[u] * RA * s_pt;
-    }
-    d.dM[D_TH] += -Ft_arm - m.spring - m.weight_moment * s_th;
-    d.dM[D_PHI] += Ft_arm;
-    for (std::size_t u = 0; u < 5; ++u) d.dom[u] = mode.arm_held() ? 0.0 : d.dM[u] * inv_I;
+    const double wx_th = RA * om * c_th, wx_om = RA * s_th, wx_ph = dV_dph + v2a * c_ph, wx_v = s_ph;
+    const double wz_th = -RA * om * s_th, wz_om = RA * c_th, wz_ph = -v2a * s_ph, wz_v = c_ph;
+    Partials d;
+    d.dv2a[D_TH] = (P_wx * wx_th + P_wz * wz_th) * m.inv_mK;
+    d.dv2a[D_OM] = (P_wx * wx_om + P_wz * wz_om) * m.inv_mK;
+    d.dv2a[D_PHI] = (P_wx * wx_ph + P_wz * wz_ph - Q + p.WK * s_ph) * m.inv_mK;
+    d.dv2a[D_V2A] = (P_wx * wx_v + P_wz * wz_v) * m.inv_mK;
+    d.dv2a[D_ALPHA] = PL * m.inv_mK;
+    // M = Ft RA sin(phi - theta) - K RC^2 (theta - theta_K0) + weight_moment cos(theta),
+    // Ft = Q - WK sin(phi) + mK V2A^2 / Lt; domega/dt = M / I (0 with the arm held).
+    const double inv_I = mode.arm_held() ? 0.0 : mode.engaged ? m.inv_I_eng : m.inv_I_idle;
+    const double arm = RA * s_pt * inv_I, Ft_arm = a.Ft * RA * c_pt * inv_I;
+    d.dom[D_TH] = (Q_wx * wx_th + Q_wz * wz_th) * arm - Ft_arm - (m.spring + m.weight_moment * s_th) * inv_I;
+    d.dom[D_OM] = (Q_wx * wx_om + Q_wz * wz_om) * arm;
+    d.dom[D_PHI] = (Q_wx * wx_ph + Q_wz * wz_ph + P - p.WK * c_ph) * arm + Ft_arm;
+    d.dom[D_V2A] = (Q_wx * wx_v + Q_wz * wz_v + 2.0 * m.mK * v2a * m.inv_Lt) * arm;
+    d.dom[D_ALPHA] = QL * arm;
     return d;
 }
 
