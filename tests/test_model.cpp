@@ -3,7 +3,9 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 using kite::deg;
 using kite::Mode;
@@ -169,4 +171,63 @@ TEST_CASE("The two-sum clock does not drift over many small steps") {
     const double exact = static_cast<double>(n) * h;  // one rounding
     CHECK(std::abs(c.value() - exact) < 1e-12);
     CHECK(std::abs(naive - exact) > 1e-9);  // what the plain sum would have lost
+}
+
+TEST_CASE("The partial derivatives of the accelerations agree with central differences") {
+    // The orbit solver's variational equations rest on these: domega/dt and dV2A/dt by
+    // theta, omega, phi, V2A and alpha, idle and engaged, inside a shift, over states
+    // around the baseline's orbit.
+    Params p;
+    kite::finalize(p);
+    const Model m(p);
+    std::uint64_t seed = 12345;
+    const auto uniform = [&seed] {  // a small LCG: the same states on every platform
+        seed = seed * 6364136223846793005ULL + 1442695040888963407ULL;
+        return static_cast<double>(seed >> 11) * 0x1.0p-53 * 2.0 - 1.0;
+    };
+    const int index[4] = {kite::TH, kite::OM, kite::PHI, kite::V2A};
+    double worst = 0.0;
+    for (int trial = 0; trial < 400; ++trial) {
+        Mode mode;
+        mode.engaged = trial % 2 == 1;
+        mode.ramp_from = -20.0 * deg;
+        mode.ramp_to = 20.0 * deg;
+        State x = State::Zero();
+        x[kite::TH] = 0.6 * uniform();
+        x[kite::OM] = 1.5 * uniform();
+        x[kite::PHI] = 67.5 * deg + 0.2 * uniform();
+        x[kite::V2A] = 5.0 * uniform();
+        x[kite::OMF] = 50.0;
+        const double s = 0.1 + 0.05 * uniform();  // inside the shift (tAOA = 0.25 s)
+        State dx;
+        const kite::Angles g = kite::angles(m, x[kite::TH], x[kite::PHI]);
+        const kite::Aux a = kite::evaluate(m, mode, s, x, g, dx);
+        const kite::Partials d = kite::partials(m, mode, x, g, a);
+        for (int u = 0; u < 5; ++u) {
+            const double h = 1e-6;
+            State fp, fm;
+            if (u < 4) {
+                State xp = x, xm = x;
+                xp[index[u]] += h;
+                xm[index[u]] -= h;
+                kite::evaluate(m, mode, s, xp, fp);
+                kite::evaluate(m, mode, s, xm, fm);
+            } else {  // alpha, through both ends of the shift
+                Mode mp = mode, mm = mode;
+                mp.ramp_from += h;
+                mp.ramp_to += h;
+                mm.ramp_from -= h;
+                mm.ramp_to -= h;
+                kite::evaluate(m, mp, s, x, fp);
+                kite::evaluate(m, mm, s, x, fm);
+            }
+            const double fd_om = (fp[kite::OM] - fm[kite::OM]) / (2.0 * h);
+            const double fd_v = (fp[kite::V2A] - fm[kite::V2A]) / (2.0 * h);
+            const auto u_ = static_cast<std::size_t>(u);
+            worst = std::max({worst, std::abs(d.dom[u_] - fd_om) / (1.0 + std::abs(fd_om)),
+                              std::abs(d.dv2a[u_] - fd_v) / (1.0 + std::abs(fd_v))});
+        }
+    }
+    INFO("worst relative difference " << worst);
+    CHECK(worst < 1e-6);  // central differences at h = 1e-6: about 1e-7 of their own error
 }

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -683,6 +684,83 @@ Run kite_cli(const std::string& args, const std::string& tag) {
 }
 
 }  // namespace
+
+namespace {
+
+// The orbit method's seed of a design: its orbit's section state.
+std::array<double, OrbitSeed::kDim> orbit_state(const Params& p) {
+    OrbitSeed seed;
+    const Result r = kite::simulate(p, Method::orbit, nullptr, nullptr, &seed);
+    INFO(r.message);
+    REQUIRE(r.status == Status::converged);
+    return seed.z;
+}
+
+// The largest difference between two Jacobians, relative to the larger of 1 and the
+// reference's largest entry.
+double jacobian_difference(const std::array<double, OrbitSeed::kDim * OrbitSeed::kDim>& a,
+                           const std::array<double, OrbitSeed::kDim * OrbitSeed::kDim>& b) {
+    double diff = 0.0, size = 1.0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+        diff = std::max(diff, std::abs(a[i] - b[i]));
+        size = std::max(size, std::abs(b[i]));
+    }
+    return diff / size;
+}
+
+}  // namespace
+
+TEST_CASE("The return map's Jacobian from its variational equations agrees with central differences") {
+    // At a tight tolerance, so that the differences see the map and not its integration:
+    // the baseline, and designs with other loads, winds, kites and shifts, at their orbits.
+    for (const Params& design :
+         {with({}), with({"WLOAD=120", "V0=5.4"}), with({"AK=18", "WK=39.6", "alpha_L0=-7", "AR=3.5"}),
+          with({"tAOA=0.4", "theta_asc=-15", "WCTR=380"})}) {
+        Params p = design;
+        const auto z = orbit_state(p);
+        // At the default tolerances the orbit method takes it from the same equations.
+        REQUIRE(kite::return_map_jacobian(p, z, kite::JacobianBy::variational).has_value());
+        p.ode_rtol = p.ode_atol = 1e-10;
+        const auto var = kite::return_map_jacobian(p, z, kite::JacobianBy::variational);
+        const auto fd = kite::return_map_jacobian(p, z, kite::JacobianBy::central_differences, 1e-5);
+        REQUIRE(var.has_value());
+        REQUIRE(fd.has_value());
+        const double d = jacobian_difference(*var, *fd);
+        INFO("WLOAD " << p.WLOAD << " V0 " << p.V0 << ": largest difference " << d);
+        CHECK(d < 1e-6);
+    }
+}
+
+TEST_CASE("Variational equations that grow unstably are refused, and the orbit is still the march's") {
+    // A design of the property test's random draw with a kite of 0.57 kg (g = 96.7 m/s^2):
+    // V2A's damping and the arm's set steps near the edge of Dormand-Prince's stability
+    // region, and there the sensitivities grew a millionfold within a cycle while the
+    // state stayed smooth. Taken as they were, the Jacobian made Newton's estimated
+    // distance 4e-10 where the map's own residual was 4e-6, and the orbit was 2e-6 off
+    // in its period.
+    const Params p = with({"AK=33.07935956225154", "e0=1.0", "Lt=428.9521454235945", "g=96.66325667947602",
+                           "RCTR=1.530658886746172", "WDB=129.47318707458749", "IAD=12.755906470574853",
+                           "RG=0.042071388160899115", "RFG=0.01721258273887329", "IF=1.103363178310983",
+                           "theta_asc=-26.21173748526565", "tAOA=0.3645867847957683",
+                           "omega0=-0.6243272774064162", "V2A0=-0.11332549018668503"});
+    const auto z = orbit_state(p);
+    CHECK_FALSE(kite::return_map_jacobian(p, z, kite::JacobianBy::variational).has_value());
+    // With steps short enough for them, the same equations hold, and agree with the map.
+    Params tight = p;
+    tight.ode_rtol = tight.ode_atol = 1e-10;
+    const auto var = kite::return_map_jacobian(tight, z, kite::JacobianBy::variational);
+    const auto fd = kite::return_map_jacobian(tight, z, kite::JacobianBy::central_differences, 1e-5);
+    REQUIRE(var.has_value());
+    REQUIRE(fd.has_value());
+    CHECK(jacobian_difference(*var, *fd) < 1e-6);
+    Params dopri = p;
+    dopri.integrator = 2;
+    const Result orbit = kite::simulate(p, Method::orbit);
+    const Result march = kite::simulate(dopri, Method::converged);
+    REQUIRE(march.status == Status::converged);
+    REQUIRE(orbit.status == Status::converged);
+    check_agree(orbit, march, {"cp", "period_s", "flywheel_mean_radps"}, 1e-6);
+}
 
 TEST_CASE("kite simulate --method orbit, and the allowed methods in its messages") {
     const Run ok = kite_cli("simulate --method orbit --set WLOAD=90", "ok");

@@ -170,13 +170,13 @@ public:
         Ramp C;  // d(start time of the shift, its starting alpha)/dz, a column each
         // False once the cycle meets a mode these equations do not follow (the arm held
         // through the clutch, the flywheel stopping while engaged, two events at once, a
-        // non-finite derivative): the caller then takes finite differences instead.
+        // non-finite derivative), or its steps let them grow unstably (step_impl): the
+        // caller then takes finite differences instead.
         bool ok = true;
         // The derivative of D at the current state, when the last step's end left it
         // (first same as last, as for the state).
         bool K0_valid = false;
         Act K0;
-        Partials d0{};  // the partials there
         double growth = 0.0;  // log of the growth of D's fast part (Dopri5::sens_growth)
         // At the arm minimum that ends the cycle: the total derivatives of the state, of
         // the shift's start and starting alpha, and of the minimum's time.
@@ -335,7 +335,7 @@ public:
 
 protected:
     const Model& m_;
-    mutable Partials last_d_{};  // at the last sens_rhs() call  // dV2A'/dV2A at the last sens_rhs() call
+    mutable Partials last_d_{};  // the partials of the last sens_rhs() call
 
     // Dormand-Prince's continuous extension at `tau` into a step of length h, from the
     // step's coefficients r (Dopri5::dense_coefficients).
@@ -384,8 +384,9 @@ protected:
     }
     // The variational equations' right-hand side at a stage: dD/dt for the state xs in
     // `md` (its angles g and auxiliary quantities as), with sensitivities D and C.
-    [[gnu::always_inline]] Sensitivity::Act sens_rhs(const Mode& md, const AlphaPartials& al, const State& xs, const Angles& g, const Aux& as,
-                              const Sensitivity::Act& D, const Sensitivity::Ramp& C) const {
+    [[gnu::always_inline]] Sensitivity::Act sens_rhs(const Mode& md, const AlphaPartials& al, const State& xs,
+                                                     const Angles& g, const Aux& as, const Sensitivity::Act& D,
+                                                     const Sensitivity::Ramp& C) const {
         const Partials d = partials(m_, md, xs, g, as);
         last_d_ = d;
         const Sensitivity::Row dal = al.start * C.col(0) + al.from * C.col(1);
@@ -720,7 +721,7 @@ private:
         [[maybe_unused]] const bool ramp = kSens && mode.has_shift() && m_.p.tAOA - s > 1e-14;
         using Dyn = Sensitivity::Dyn;
         using Act = Sensitivity::Act;
-        [[maybe_unused]] Partials pd0{}, pd1{};
+        [[maybe_unused]] Partials pd1{};  // at the step's end
         // The stages' sensitivities start from D0; omegaF's column follows omega's: a
         // step's change of it is n times omega's while engaged, none otherwise.
         [[maybe_unused]] const Act D0 = kSens ? Act(sens->D.leftCols<4>()) : Act();
@@ -734,13 +735,8 @@ private:
             return sens_rhs(mode, alpha_partials(mode, s + tau, ramp), xs, ga, as, D, sens->C);
         };
         if constexpr (kSens) {
-            if (sens->K0_valid) {
-                KS_[0] = sens->K0;
-                pd0 = sens->d0;
-            } else {
-                KS_[0] = sens_at(0.0, x, angles(m_, x[TH], x[PHI]), a, sens->D.leftCols<4>());
-                pd0 = last_d_;
-            }
+            if (sens->K0_valid) KS_[0] = sens->K0;
+            else KS_[0] = sens_at(0.0, x, angles(m_, x[TH], x[PHI]), a, sens->D.leftCols<4>());
         }
         for (;;) {
             const double h_stop = t_stop - t();
@@ -877,7 +873,6 @@ private:
                 if constexpr (kSens) {
                     sens->D = D1;
                     sens->K0 = KS_[6];
-                    sens->d0 = pd1;
                     // (not across a shift's end, where the alpha partials drop to zero)
                     sens->K0_valid = !(ramp && m_.p.tAOA - (s + h) <= 1e-14);
                 }

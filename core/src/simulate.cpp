@@ -715,11 +715,14 @@ constexpr double kTrustFirst = 0.25;
 constexpr double kTrustMin = 0.05;
 constexpr double kTrustMax = 1.0;
 // The orbit method's coarse phase: its integration tolerance, and the estimated distance
-// from the coarse orbit at which it hands over to ode_rtol. (With the 0.2 s longest step,
-// 1e-3 takes 4 % fewer right-hand sides over the bench than 1e-4 at the median and 11 %
-// on average, but its coarse map is rough enough for Newton to wander: 15 iterations on
-// a test design that takes 8, and a stable fixed point on the design whose only orbit
-// found at 1e-4 is unstable.)
+// from the coarse orbit at which it hands over to ode_rtol. Since the fine phase starts
+// on the exact Jacobian of its first cycle (variational equations), the hand-over can
+// come early: 3e-4 and 1e-3 take 4,988 right-hand sides at the bench's median and 6,536
+// on average over 201 designs drawn from its ranges, against 5,617 and 7,601 at 1e-4
+// and 3e-5 (1e-4 and 1e-3: 5,258 and 7,123; 1e-3 and 1e-3: 5,543 and 6,848). (With
+// finite differences and Broyden's updates alone, a coarse tolerance of 1e-3 let Newton
+// wander: 15 iterations on a test design that takes 8, and a stable fixed point on the
+// design whose only orbit found at 1e-4 is unstable.)
 constexpr double kCoarseTol = 3e-4;
 constexpr double kCoarseSwitch = 1e-3;
 constexpr int kRefreshes = 3;
@@ -829,15 +832,18 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         return r;
     };
 
-    // A cold start far from the orbit first converges on the map integrated at a coarse
-    // tolerance (a cycle costs about half as much), Jacobian included; the last few
-    // iterations then run at ode_rtol. Inexact Newton: the coarse phase only has to bring
-    // z close, so its integration error does not reach the answer. The start-up transient
+    // A start away from the orbit (a cold start, or a warm start from a neighbour's
+    // orbit) first converges on the map integrated at a coarse tolerance (a cycle costs
+    // about half as much), Jacobian included; the last few iterations then run at
+    // ode_rtol. (A warm start at ode_rtol throughout: 5,213 right-hand sides and 4
+    // iterations on the bench's warm baseline, against 3,209 and 2.) Inexact Newton: the
+    // coarse phase only has to bring z close, so its integration error does not reach the
+    // answer. The start-up transient
     // to the first minimum runs at the coarse tolerance too (3 % of the bench's right-hand
     // sides at the median, 8 % on average). Where it fails, or ends outside a section mode,
     // the converged method's own transient at ode_rtol decides: the transient is run again
     // at ode_rtol, or the march starts from rest.
-    bool coarse = In::kAdaptive && !use_warm && p.ode_rtol < kCoarseTol;
+    bool coarse = In::kAdaptive && p.ode_rtol < kCoarseTol;
     const auto set_coarse = [&] { in.set_tolerances(kCoarseTol, std::max(p.ode_atol, kCoarseTol)); };
 
     if (use_warm) {
@@ -884,7 +890,9 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
 
     Cycle c{m};
     if (coarse) set_coarse();
-    if (auto bad = return_map(m, in, budget, z, c, coarse ? Sampling::none : Sampling::logged, kInf, !have_J)) {
+    // The first cycle's variational equations give J (and replace a warm seed's, which
+    // is the neighbour's).
+    if (auto bad = return_map(m, in, budget, z, c, coarse ? Sampling::none : Sampling::logged, kInf, true)) {
         if (use_warm && !retry) return cold(budget.total(in));
         return march(0, "the first cycle failed: " + bad->message, true);
     }
@@ -906,7 +914,7 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         }
         return std::nullopt;
     };
-    if (!have_J && c.has_J) {
+    if (c.has_J) {
         J = c.J;
         have_J = true;
     }
@@ -1022,18 +1030,14 @@ Result run_orbit(const Model& m, In& in, std::vector<TraceRow>* trace, const Orb
         // tolerance still teach it: with the fine phase's updates kept (they were skipped
         // below ten times the tolerance), one bench point's fine iterations fall from 9 to
         // 4, and the bench's right-hand sides by 4 %, with the same worst cp error.
-        // After a switch from a converged coarse phase, though, the fine phase keeps that
-        // phase's J for as long as each step at least halves the residual. That J is
-        // accurate but for the omegaF row (on the baseline its eigenvalues are within
-        // 0.006 of a fresh finite-difference J's, yet an entry of that row differs by
-        // 59: the map's change between the warm-up point, where J was taken, and the
-        // orbit, not noise, for a fresh finite-difference J of the coarse map at the
-        // coarse orbit is within 2.6e-3, scaled, of the fine map's there), and the error
-        // it leaves in omegaF after one step is removed by the next
-        // (fine residuals 3.5e-6, 3.1e-7, 6.8e-10). An update along the first fine step
-        // corrects that row along the step alone and spoils the rest (3.5e-6, 3.1e-7,
-        // 3.9e-8, 9.5e-12 with the updates; on one random design the estimated
-        // distance rose from 1.4e-6 to 4.0e-5 and the stall cost a fresh J). Kept for
+        // After the switch to ode_rtol, though, the fine phase keeps the J it starts on
+        // (its first cycle's, from the variational equations, or else the coarse phase's)
+        // for as long as each step at least halves the residual. The coarse phase's J,
+        // taken at the warm-up point and Broyden-updated, was accurate but for the omegaF
+        // row on the baseline (an entry off by 59: the map's change between the warm-up
+        // point and the orbit), and an update along the first fine step corrected that
+        // row along the step alone and spoiled the rest (fine residuals 3.5e-6, 3.1e-7,
+        // 6.8e-10 without updates; 3.5e-6, 3.1e-7, 3.9e-8, 9.5e-12 with them). Kept for
         // good, the J fails where the fine phase starts far off: a test design whose
         // coarse phase did not converge needs the updates.
         if (!coarse && keep_J && !(r_next <= 0.5 * norm(r))) keep_J = false;
