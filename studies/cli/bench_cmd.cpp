@@ -154,12 +154,13 @@ int run_orbit_bench(const OrbitBenchOptions& o) {
     const Method methods[] = {Method::paper, Method::converged, Method::orbit};
     constexpr int kMethods = 3;
     std::vector<Timed> runs[kMethods];
-    for (int k = 0; k < kMethods; ++k) {
-        runs[k].resize(n);
-        for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < kMethods; ++k) runs[k].resize(n);
+    // Point by point, the methods one after the other, so that a change in the shared
+    // machine's load falls on all three alike rather than on one method's whole pass.
+    for (std::size_t i = 0; i < n; ++i)
+        for (int k = 0; k < kMethods; ++k)
             runs[k][i] = time_best(methods[k] == Method::converged ? std::min(o.reps, 2) : o.reps,
                                    [&] { return simulate(points[i].p, methods[k]); });
-    }
 
     // Per point.
     std::printf("%-9s %-10s %11s | %-9s %9s | %-9s %9s | %-9s %9s %5s\n", "point", "ref status", "ref cp", "paper",
