@@ -125,8 +125,9 @@ Result simulate(const Params& p, Method method, std::vector<TraceRow>* trace, co
 // The Jacobian of the orbit method's return map (arm minimum to arm minimum, Dormand-
 // Prince at ode_rtol) at the section state z (OrbitSeed's coordinates), row-major: by the
 // cycle's variational equations, as the orbit method takes it, or by central differences
-// with a relative step `step`. Empty when the cycle from z fails, or (variational) meets
-// a mode the variational equations do not follow. For tests and diagnostics.
+// with a relative step `step`. `p` must have passed finalize(). Empty when the cycle from
+// z fails, or (variational) when the variational equations are refused (a mode they do
+// not follow, or unstable growth; README, "How it computes"). For tests and diagnostics.
 enum class JacobianBy { variational, central_differences };
 std::optional<std::array<double, OrbitSeed::kDim * OrbitSeed::kDim>> return_map_jacobian(
     const Params& p, const std::array<double, OrbitSeed::kDim>& z, JacobianBy by, double step = 1e-5);
