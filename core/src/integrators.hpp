@@ -335,7 +335,6 @@ public:
 
 protected:
     const Model& m_;
-    mutable Partials last_d_{};  // the partials of the last sens_rhs() call
 
     // Dormand-Prince's continuous extension at `tau` into a step of length h, from the
     // step's coefficients r (Dopri5::dense_coefficients).
@@ -383,12 +382,13 @@ protected:
         return d;
     }
     // The variational equations' right-hand side at a stage: dD/dt for the state xs in
-    // `md` (its angles g and auxiliary quantities as), with sensitivities D and C.
+    // `md` (its angles g and auxiliary quantities as), with sensitivities D and C; the
+    // partials it used into `d_out`, if given.
     [[gnu::always_inline]] Sensitivity::Act sens_rhs(const Mode& md, const AlphaPartials& al, const State& xs,
                                                      const Angles& g, const Aux& as, const Sensitivity::Act& D,
-                                                     const Sensitivity::Ramp& C) const {
+                                                     const Sensitivity::Ramp& C, Partials* d_out = nullptr) const {
         const Partials d = partials(m_, md, xs, g, as);
-        last_d_ = d;
+        if (d_out) *d_out = d;
         const Sensitivity::Row dal = al.start * C.col(0) + al.from * C.col(1);
         Sensitivity::Act K;
         K.col(TH) = D.col(OM);
@@ -731,8 +731,8 @@ private:
             return sens->D.col(OMF);
         };
         [[maybe_unused]] const auto sens_at = [&](double tau, const State& xs, const Angles& ga, const Aux& as,
-                                                  const Act& D) {
-            return sens_rhs(mode, alpha_partials(mode, s + tau, ramp), xs, ga, as, D, sens->C);
+                                                  const Act& D, Partials* d_out = nullptr) {
+            return sens_rhs(mode, alpha_partials(mode, s + tau, ramp), xs, ga, as, D, sens->C, d_out);
         };
         if constexpr (kSens) {
             if (sens->K0_valid) KS_[0] = sens->K0;
@@ -821,8 +821,7 @@ private:
             if constexpr (kSens) {
                 D1.leftCols<4>() = D0 + h * (a71 * KS_[0] + a73 * KS_[2] + a74 * KS_[3] + a75 * KS_[4] + a76 * KS_[5]);
                 D1.col(OMF) = omegaF_column(D1.col(OM));
-                KS_[6] = sens_at(h, x1, g_n, a1, D1.leftCols<4>());
-                pd1 = last_d_;
+                KS_[6] = sens_at(h, x1, g_n, a1, D1.leftCols<4>(), &pd1);
             }
             const State err =
                 h * (e1 * k_[0] + e3 * k_[2] + e4 * k_[3] + e5 * k_[4] + e6 * k_[5] + e7 * k_[6]);
@@ -898,16 +897,14 @@ private:
             if (interior_samples > 0) sample_interior(tau, h, s, mode0);
             if (log) record(h, tau, s, mode0);
             if constexpr (kSens) {
-                // The state, its derivative and the sensitivities just before the event.
-                State xe, fe;
-                dense(tau, h, xe);
-                const Aux ae = rhs(mode0, s + tau, xe, fe);
+                // The sensitivities just before the event; x1, f1 and a1 are the state,
+                // its derivative and Aux there (finish_with_events located them).
                 Act De;
                 dense_at(rS_, tau, h, De);
                 sens->D.col(OMF) = omegaF_column(De.col(OM));
                 sens->D.leftCols<4>() = De;
                 sens->K0_valid = false;
-                apply_saltation(*sens, fired, mode0, s + tau, ramp, xe, fe, ae);
+                apply_saltation(*sens, fired, mode0, s + tau, ramp, x1, f1, a1);
             }
             restart();
             return fired;
