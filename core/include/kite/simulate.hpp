@@ -73,6 +73,9 @@ private:
 
 // The metric names a successful evaluation reports, in output order.
 const std::vector<std::string_view>& metric_names();
+// Whether a metric is a count (cycles, orbit_iterations, rhs_evaluations): JSON prints
+// it as an integer.
+bool is_count_metric(std::string_view name);
 
 // One row of a time trace (Figs. 3-5). Angles in radians here; the CSV writer converts.
 struct TraceRow {
