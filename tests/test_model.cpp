@@ -1,4 +1,4 @@
-// The model's formulas (MODEL.md sections 1-4) against hand calculations.
+// The model's formulas (docs/model.md) against hand calculations.
 #include "kite/model.hpp"
 
 #include <catch2/catch.hpp>

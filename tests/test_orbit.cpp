@@ -389,7 +389,7 @@ TEST_CASE("The reported cycle's extremes from its logged steps are those of the 
 TEST_CASE("The orbit method's multiplier matches the contraction seen by marching") {
     // Marching estimates the slowest multiplier from the ratio of successive section
     // distances; Newton's Jacobian gives it directly. About 0.87 for the baseline
-    // (MODEL.md: the flywheel's slow mode).
+    // (docs/methods.md: the flywheel's slow mode).
     const Params p = with({});
     const Result march = kite::simulate(p, Method::converged);
     const Result orbit = kite::simulate(p, Method::orbit);

@@ -25,7 +25,7 @@ const Result& baseline() {
 
 }  // namespace
 
-TEST_CASE("The paper's baseline is reproduced (MODEL.md section 8)") {
+TEST_CASE("The paper's baseline is reproduced (docs/validation.md)") {
     const Result& r = baseline();
     REQUIRE(r.status == Status::converged);
     CHECK(metric(r, "wind_mean_mps") == Approx(9.96).margin(0.03));
@@ -107,7 +107,7 @@ TEST_CASE("The paper's procedure is close to, but not at, the converged orbit") 
     const double Pp = metric(paper, "power_W"), Pc = metric(baseline(), "power_W");
     const double rel = (Pp - Pc) / Pc;
     INFO("paper - converged = " << 100.0 * rel << " % of the converged power");
-    // 60 s is not long enough for the flywheel's slow mode to settle (MODEL.md section 6).
+    // 60 s is not long enough for the flywheel's slow mode to settle (docs/methods.md, "The converged method").
     CHECK(std::abs(rel) > 1e-3);
     CHECK(std::abs(rel) < 0.05);
     // Off the orbit, the tether's and the load's average powers differ.

@@ -1,7 +1,7 @@
 // What every method does with a trajectory: step to the next arm minimum with the
 // checks of the valid range, record a cycle's extremes and trace, sum its integrals,
 // account for the simulated time, and turn a cycle into a result (docs/methods.md,
-// "Cycles and metrics"). Private to core.
+// "Metrics and how extremes are sampled"). Private to core.
 #pragma once
 
 #include "kite/simulate.hpp"

@@ -1,4 +1,4 @@
-// The rocking-arm system as a hybrid system (docs/model.md, "The hybrid system"): the
+// The rocking-arm system as a hybrid system (docs/model.md, "Events" and "The flywheel and the hold"): the
 // continuous right-hand side of model.hpp together with everything discrete about it:
 // the event functions and which of them a mode watches, the mode changes and state
 // resets each event applies (Table 1), the hold of the arm through the clutch, the stop
@@ -211,7 +211,7 @@ public:
 
     // ---- Starts and the section -----------------------------------------------------
 
-    // The paper's initial state (docs/model.md, "Initial state"), clock at zero.
+    // The paper's initial state (docs/model.md, "The initial state"), clock at zero.
     void start(Point& pt) const {
         const Params& p = m_.p;
         pt.clock = Clock{};

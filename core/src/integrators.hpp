@@ -124,6 +124,7 @@ struct NoPayload {
 template <class Sys>
 class StepperBase : public Point {
 public:
+    using System = Sys;
     explicit StepperBase(const Sys& sys) : max_steps(static_cast<long>(sys.model().p.max_steps)), sys_(sys) {}
 
     bool step_underflow = false;  // the adaptive step size vanished: the run cannot go on

@@ -1,5 +1,5 @@
 // The time-marching methods: the paper's procedure and the converged method
-// (docs/methods.md, "paper" and "converged"). Private to core.
+// (docs/methods.md, "The converged method" and "The paper method"). Private to core.
 #pragma once
 
 #include "cycle.hpp"

@@ -1,4 +1,4 @@
-// The orbit method (docs/methods.md, "orbit"): Newton's method on the return map at the
+// The orbit method (docs/methods.md, "The orbit method"): Newton's method on the return map at the
 // arm-minimum section. Private to core.
 //
 // `return_map` integrates one cycle, section point to section point. `OrbitSolver` is
@@ -92,7 +92,8 @@ void attach_log(In&, Cycle& c, Leg& leg) {
 template <class In>
 std::optional<Failure> return_map(const Model& m, In& in, Budget& budget, const Vec& z, Cycle& c,
                                   const CycleAsk& ask = {}) {
-    const KiteSystem& sys = in.system();
+    using Sys = typename In::System;
+    const Sys& sys = in.system();
     budget.restart(in);
     in.place(z);
     c.has_J = false;
@@ -114,13 +115,16 @@ std::optional<Failure> return_map(const Model& m, In& in, Budget& budget, const 
     const double t_limit = std::min(limit, ask.max_period);
     std::optional<Failure> bad;
     bool with_J = false;
-    Variational<KiteSystem> var;
+    Variational<Sys> var;
     if constexpr (In::kAdaptive) {
         if (ask.jacobian) var.start(sys, in);
         with_J = ask.jacobian && var.ok();
     }
-    if constexpr (In::kAdaptive) bad = with_J ? to_next_minimum(in, t_limit, leg, var) : to_next_minimum(in, t_limit, leg);
-    else bad = to_next_minimum(in, t_limit, leg);
+    if (with_J) {
+        if constexpr (In::kAdaptive) bad = to_next_minimum(in, t_limit, leg, var);
+    } else {
+        bad = to_next_minimum(in, t_limit, leg);
+    }
     if (bad && ask.max_period < limit && in.t() >= ask.max_period)
         bad = Failure{Status::not_converged, "a cycle of Newton's iteration took longer than " + fmt(ask.max_period) +
                                                  " s, " + fmt(kCycleLimit) + " times the period it started from"};
@@ -148,7 +152,7 @@ void sample_logged(const In& in, Cycle& c) {
     c.interior = true;
 }
 
-// Newton's step control (docs/methods.md, "Newton's iteration"; docs/performance.md has
+// Newton's step control (docs/methods.md, "The orbit method"; docs/performance.md has
 // the measurements behind each value). The trust region in the scaled norm: its first
 // radius, and its bounds.
 inline constexpr double kTrustFirst = 0.25;
@@ -255,13 +259,15 @@ private:
         for (int i = 0; i < kSectionDim; ++i) scale_[i] = std::max(std::abs(z_[i]), 1.0);
         if (coarse_) set_coarse();
         const CycleAsk ask{coarse_ ? Sampling::none : Sampling::logged, kInf, true};
-        if (auto bad = return_map(m_, in_, budget_, z_, c_, ask)) return Attempt::failed("the first cycle failed: " + bad->message, 0);
+        if (auto bad = return_map(m_, in_, budget_, z_, c_, ask))
+            return Attempt::failed("the first cycle failed: " + bad->message, 0);
         if (c_.has_J) {
             J_ = c_.J;
             have_J_ = true;
         }
         if (!have_J_)
-            if (auto bad = fd_jacobian(z_, c_)) return Attempt::failed("a finite-difference cycle failed: " + bad->message, 0);
+            if (auto bad = fd_jacobian(z_, c_))
+                return Attempt::failed("a finite-difference cycle failed: " + bad->message, 0);
         r_ = c_.z1 - z_;
         return std::nullopt;
     }
@@ -471,7 +477,7 @@ private:
 
     // ---- Helpers --------------------------------------------------------------------
 
-    const KiteSystem& sys() const { return in_.system(); }
+    const typename In::System& sys() const { return in_.system(); }
     // The estimated distance in the scaled norm: each coordinate's own magnitude at the
     // start, or its unit.
     double norm(const Vec& v) const { return v.cwiseQuotient(scale_).cwiseAbs().maxCoeff(); }

@@ -253,15 +253,17 @@ Result march_instead(const Model& m, In& in, Budget& budget, std::vector<TraceRo
     std::string second_failed;
     if (e.handed_over) {
         marched = e.minima;
-        const std::string from = "from the state a march reached in " + std::to_string(marched) + " cycles";
+        const std::string cycles = "march reached in " + std::to_string(marched) + " cycles";
         std::string why_not;
         int again = 0;
         if (auto r = newton_again(m, in, budget, trace, out, e, why_not, again)) {
             r->metrics.set("orbit_iterations", failed.iterations + marched + again);
-            r->message = failed.why + "; the orbit was found by Newton's method again, " + from;
+            r->message = failed.why + "; the orbit was found by Newton's method again, from the state a " + cycles;
             return std::move(*r);
         }
-        if (!why_not.empty()) second_failed = "; a second attempt of Newton's method, " + from + ", failed: " + why_not;
+        if (!why_not.empty())
+            second_failed =
+                "; a second attempt of Newton's method, from the state the " + cycles + ", failed: " + why_not;
         e = march(m, in, true, budget);
     }
     Result r = march_result(m, in, e, trace, budget, out, failed.iterations + marched);
@@ -272,7 +274,7 @@ Result march_instead(const Model& m, In& in, Budget& budget, std::vector<TraceRo
     return r;
 }
 
-// The orbit method's fallback policy (docs/methods.md, "Fallbacks"): a warm start that
+// The orbit method's fallback policy (docs/methods.md, "The orbit method": the fallback policy): a warm start that
 // goes wrong is retried cold, so the answer never depends on the seed; where Newton's
 // method fails from the cold start, the converged method's march takes over, and once
 // it is near its orbit Newton's method has a second attempt from there (a design on
@@ -324,7 +326,8 @@ Result run_counted(const Model& m, Method method, std::vector<TraceRow>* trace, 
                    OrbitSeed* out) {
     const KiteSystem sys(m);
     Stepper<KiteSystem> in(sys);
-    Result r = method == Method::orbit ? run_orbit(m, in, trace, warm, out) : run_marching(m, in, method, trace, warm, out);
+    Result r = method == Method::orbit ? run_orbit(m, in, trace, warm, out)
+                                       : run_marching(m, in, method, trace, warm, out);
     r.metrics.set("rhs_evaluations", static_cast<double>(sys.rhs_evaluations));
     return r;
 }

@@ -1,5 +1,5 @@
 // The variational equations of a cycle, as a payload of Dormand-Prince's step
-// (docs/methods.md, "The variational Jacobian"): while a cycle carries one, each step
+// (docs/methods.md, "The variational equations and saltation matrices"): while a cycle carries one, each step
 // integrates the derivatives of the state with respect to the section coordinates the
 // cycle started from through the same stages as the state, with the same step sizes,
 // and each event applies its saltation matrix. The orbit method reads the return map's

@@ -1,6 +1,6 @@
-// The equations of motion (MODEL.md sections 1-4), as pure functions of the parameters,
-// the continuous state and the discrete mode. Nothing here changes the mode: only the
-// event handler in simulate.cpp does (DESIGN.md, principle 1).
+// The equations of motion (docs/model.md, Eqs. 1-23 of the paper), as pure functions of
+// the parameters, the continuous state and the discrete mode. Nothing here changes the
+// mode: the hybrid system does (core/src/hybrid.hpp: events, mode changes, resets).
 #pragma once
 
 #include "kite/params.hpp"

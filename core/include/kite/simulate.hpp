@@ -1,5 +1,6 @@
 // One evaluation of a design: integrate the model with located events and report the
-// cycle metrics of MODEL.md section 6 with an honest status.
+// cycle metrics (docs/methods.md, "Metrics and how extremes are sampled") with an honest
+// status.
 #pragma once
 
 #include "kite/params.hpp"
