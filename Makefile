@@ -4,7 +4,9 @@
 #   make test-asan  the test suite built with AddressSanitizer and UBSan (build-asan/)
 #   make fuzz       build and run the libFuzzer targets (clang 14, build-fuzz/)
 #   make reproduce  install missing packages, build, run the main job into results/
+#   make deps       install the missing Debian packages (as root), or name them
 #
+# README.md says how to use them; docs/ has the model, the methods and the validation.
 # Packages come from Debian only. Run as root on Debian, missing ones are installed with
 # apt-get; otherwise the exact apt-get line is printed and make stops.
 
@@ -101,11 +103,11 @@ check-python: deps
 	  exit 1; \
 	fi
 
-# The main job: the paper's baseline design by the converged method (the answer) and by
-# the paper's own procedure (for comparison), with the time trace of Figs. 3-5; every
-# paper study as a result grid (JSON and CSV); the figures and summary.md from those
-# files. Sweeps run with --resume, so an interrupted `make reproduce` continues where it
-# stopped.
+# The main job: the paper's baseline design, its periodic orbit by the default method (the
+# answer) and the paper's own procedure (for comparison), with the time trace of Figs.
+# 3-5; every paper study as a result grid (JSON and CSV); the figures and summary.md from
+# those files (docs/validation.md sets them beside the paper's values). Sweeps run with
+# --resume, so an interrupted `make reproduce` continues where it stopped.
 reproduce: check-python build
 	@mkdir -p $(RESULTS)
 	$(KITE) simulate studies/paper/baseline.json --trace $(RESULTS)/baseline_trace.csv \
@@ -119,10 +121,10 @@ reproduce: check-python build
 	$(PYTHON) studies/plot.py $(RESULTS)
 	@echo "Wrote the grids, figures and $(RESULTS)/summary.md"
 
-# The design optimisations (studies/optimize, README "Optimisation") into results/optimize/:
-# (a) the best load at the baseline, (b) load, counterweight and the angle-of-attack schedule
-# at V0 = 6 m/s with a tether that never pushes, (c) the optimal power curve, V0 = 4-10 m/s,
-# also as a result grid (JSON and CSV) for the plots. About 6 s on two cores (orbit method).
+# The design optimisations (studies/optimize; docs/formats.md, "Optimisation studies")
+# into results/optimize/: (a) the best load at the baseline, (b) load, counterweight and
+# the angle-of-attack schedule at V0 = 6 m/s with a tether that never pushes, (c) the
+# optimal power curve, V0 = 4-10 m/s, also as a result grid (JSON and CSV) for the plots. About 6 s on two cores (orbit method).
 OPT_RESULTS ?= results/optimize
 .PHONY: reproduce-optimize
 reproduce: reproduce-optimize

@@ -7,7 +7,7 @@ RESULTS_DIR holds what `make reproduce` writes: baseline_converged.json and
 baseline_trace.csv (Figs. 3-5) and one result grid per paper study (fig06_*.json ...
 fig12_*.json, written by `kite sweep`). Each figure is drawn from those files alone, as
 the paper lays it out, to RESULTS_DIR/figNN_*.png; RESULTS_DIR/summary.md puts each value
-the paper states (MODEL.md section 8) beside the project's figure.
+the paper states (docs/validation.md, "What the paper reports") beside the project's figure.
 
 A figure whose input file is missing is skipped with a note on stderr; the script exits
 with status 1 if any was skipped, so `make reproduce` cannot pass silently without them.
@@ -306,9 +306,9 @@ def summary(results):
     lines = [
         "# Reproduction summary",
         "",
-        "Each value the paper states (MODEL.md section 8; read by eye from its figures, so approximate) beside",
-        "the project's figure. Baseline values come from `baseline_converged.json` and `baseline_trace.csv`",
-        "(the converged periodic orbit); the others from the sweep grids in this directory. W* is",
+        "Each value the paper states (kitepower's docs/validation.md, \"What the paper reports\"; read by eye from",
+        "its figures, so approximate) beside the project's figure. Baseline values come from `baseline_converged.json`",
+        "and `baseline_trace.csv` (the converged periodic orbit); the others from the sweep grids in this directory. W* is",
         "`load_normalized`; `<omegaF>` is `flywheel_mean_radps`.",
         "",
         "| Quantity | Paper | kitepower | Difference |",
