@@ -124,7 +124,8 @@ reproduce: check-python build
 # The design optimisations (studies/optimize; docs/formats.md, "Optimisation studies")
 # into results/optimize/: (a) the best load at the baseline, (b) load, counterweight and
 # the angle-of-attack schedule at V0 = 6 m/s with a tether that never pushes, (c) the
-# optimal power curve, V0 = 4-10 m/s, also as a result grid (JSON and CSV) for the plots. About 6 s on two cores (orbit method).
+# optimal power curve, V0 = 4-10 m/s, also as a result grid (JSON and CSV) for the plots.
+# About 6 s of CPU time (orbit method).
 OPT_RESULTS ?= results/optimize
 .PHONY: reproduce-optimize
 reproduce: reproduce-optimize
