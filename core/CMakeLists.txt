@@ -9,3 +9,6 @@ target_include_directories(kite_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(kite_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE kite::warnings)
+# The version header, generated from project(VERSION) into the build tree.
+configure_file(include/kite/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/include/kite/version.hpp @ONLY)
+target_include_directories(kite_core PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/include)

@@ -1,6 +1,7 @@
 # The optimisation layer: decision variables by parameter name, objective, constraints,
 # NLopt's global and local algorithms, parallel multi-start. It knows the core only
-# through "parameters in, result out" and the parameter registry.
+# through "parameters in, result out" and the parameter registry. It shares the sweep
+# layer's study reader, batch helpers and grid writer.
 add_library(kite_optimize
   src/study.cpp
   src/optimize.cpp
@@ -8,5 +9,5 @@ add_library(kite_optimize
 add_library(kite::optimize ALIAS kite_optimize)
 target_include_directories(kite_optimize PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(kite_optimize
-  PUBLIC kite::core
+  PUBLIC kite::core kite::sweep
   PRIVATE ${KITE_NLOPT_TARGET} OpenMP::OpenMP_CXX kite::warnings)

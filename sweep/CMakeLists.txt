@@ -1,6 +1,11 @@
 # The sweep engine: study files, parallel evaluation (OpenMP), checkpoints and result
 # grids. It knows the core only through "parameters in, result out" and the registry.
+# The study-file reader, the batch helpers (one evaluation's failure policy, the parallel
+# loop over slots) and the grid writer are shared with the optimisation layer.
 add_library(kite_sweep
+  src/reader.cpp
+  src/batch.cpp
+  src/grid.cpp
   src/study.cpp
   src/sweep.cpp)
 add_library(kite::sweep ALIAS kite_sweep)

@@ -14,21 +14,68 @@
 
 using namespace kite_test;
 
-TEST_CASE("kite simulate prints the result and writes --output and --trace") {
+TEST_CASE("kite simulate writes --output (nothing on stdout) and --trace") {
     const auto d = scratch("ok");
     const Run r = run_kite("simulate --method paper --set WLOAD=75 --output res.json --trace tr.csv", d);
     REQUIRE(r.status == 0);
-    const auto j = nlohmann::json::parse(r.out);
+    CHECK(r.out.empty());
+    const std::string text = slurp(d / "res.json");
+    CHECK(text.rfind("{\n  \"kite_version\": \"0.2.0\",\n  \"parameters\"", 0) == 0);
+    const auto j = nlohmann::json::parse(text);
     CHECK(j["method"] == "paper");
     CHECK(j["status"] == "completed");
     CHECK(j["parameters"]["WLOAD"] == 75.0);
     CHECK(j["parameters"]["alpha_asc"] == Approx(20.0));  // degrees at the interface
     CHECK(j["metrics"]["power_W"].get<double>() > 0.0);
-    CHECK(slurp(d / "res.json") == r.out);
+    // Integer parameters print as integers.
+    CHECK(text.find("\"paper_cycles\": 15,") != std::string::npos);
+    CHECK(text.find("\"max_steps\": 2000000") != std::string::npos);
     const std::string csv = slurp(d / "tr.csv");
     CHECK(csv.rfind("t_s,theta_deg", 0) == 0);
     CHECK(lines(csv) > 15 * 1000);
+    CHECK(lines(r.err) == 1);  // the summary line
+    CHECK_THAT(r.err, Catch::StartsWith("kite simulate: completed"));
+}
+
+TEST_CASE("kite simulate: the orbit method by default, the JSON on stdout without --output, --quiet") {
+    const auto d = scratch("default");
+    const Run r = run_kite("simulate --quiet", d);
+    REQUIRE(r.status == 0);
     CHECK(r.err.empty());
+    const auto j = nlohmann::json::parse(r.out);
+    CHECK(j.begin().key() == "kite_version");
+    CHECK(j["method"] == "orbit");
+    CHECK(j["status"] == "converged");
+    CHECK(j["kite_version"] == "0.2.0");
+}
+
+TEST_CASE("kite --version, and did you mean for a misspelt command or option") {
+    const auto d = scratch("version");
+    const Run v = run_kite("--version", d);
+    CHECK(v.status == 0);
+    CHECK(v.out == "kite 0.2.0\n");
+    struct Case {
+        const char* args;
+        const char* says;
+    };
+    const Case cases[] = {
+        {"simulat", "kite: unknown command 'simulat'; did you mean 'simulate'?"},
+        {"optimise x.json", "kite: unknown command 'optimise'; did you mean 'optimize'?"},
+        {"simulate --metod paper", "kite simulate: unknown option '--metod'; did you mean '--method'?"},
+        {"simulate --output=x.json --qiet", "kite simulate: unknown option '--qiet'; did you mean '--quiet'?"},
+        {"--verison", "kite: unknown option '--verison'; did you mean '--version'?"},
+        {"bench sweeep", "kite bench: unknown command 'sweeep'; did you mean 'sweep'?"},
+        {"simulate --method orbitt", "--method: unknown method 'orbitt'; did you mean 'orbit'?"},
+    };
+    for (const auto& c : cases) {
+        INFO(c.args);
+        const Run r = run_kite(c.args, d);
+        INFO(r.err);
+        CHECK(r.status == 2);
+        CHECK(lines(r.err) == 1);
+        CHECK_THAT(r.err, Catch::Contains(c.says));
+        CHECK(r.out.empty());
+    }
 }
 
 TEST_CASE("A parameter file and --set combine, the last --set winning") {
@@ -86,14 +133,19 @@ TEST_CASE("A run that leaves the model's valid range: exit status 3, status and 
     const auto d = scratch("fail");
     const Run r = run_kite("simulate --set WK=5000 --output res.json --trace tr.csv", d);
     CHECK(r.status == 3);
-    const auto j = nlohmann::json::parse(r.out);
+    CHECK(r.out.empty());
+    const auto j = nlohmann::json::parse(slurp(d / "res.json"));
     CHECK(j["status"] == "arm_out_of_range");
     CHECK(j["message"].get<std::string>().find("vertical") != std::string::npos);
     CHECK(!j["metrics"].contains("power_W"));
     CHECK(j["metrics"].contains("simulated_s"));
-    CHECK(slurp(d / "res.json") == r.out);
     CHECK(!fs::exists(d / "tr.csv"));
     CHECK_THAT(r.err, Catch::Contains("arm_out_of_range"));
+    // The failure is an error: said even with --quiet.
+    const Run q = run_kite("simulate --set WK=5000 --quiet", d);
+    CHECK(q.status == 3);
+    CHECK(lines(q.err) == 1);
+    CHECK(nlohmann::json::parse(q.out)["status"] == "arm_out_of_range");
 }
 
 TEST_CASE("Help and the parameter listing") {

@@ -214,11 +214,14 @@ TEST_CASE("A design the core refuses is an infeasible evaluation, not an error")
     CHECK(b.x[0] < b.x[1]);
 }
 
-TEST_CASE("An exception inside NLopt's callback stops the run and is rethrown with its message") {
-    const auto thrower = [](int after) {
+TEST_CASE("An exception inside one evaluation is an internal_error evaluation, infeasible, and the run goes on") {
+    // The batch failure policy (evaluate_guarded), the same as a sweep's: from the sixth
+    // evaluation on, every third throws.
+    const auto thrower = [] {
         auto calls = std::make_shared<std::atomic<int>>(0);
-        return opt::Evaluator([calls, after](const Params& p, Method m) {
-            if (++*calls > after) throw std::runtime_error("test: evaluator exploded");
+        return opt::Evaluator([calls](const Params& p, Method m) {
+            const int n = ++*calls;
+            if (n > 5 && n % 3 == 0) throw std::runtime_error("test: evaluator exploded");
             return simulate(p, m);
         });
     };
@@ -229,7 +232,27 @@ TEST_CASE("An exception inside NLopt's callback stops the run and is rethrown wi
              "objective": "cp", "constraints": ["tension_max_N <= 5000"],
              "local": {"algorithm": "LN_COBYLA", "max_evaluations": 30}, "starts": 3})")}) {
         const opt::Study s = study_from(text);
-        CHECK_THROWS_WITH(opt::optimize(s, opts(2, thrower(5))), "test: evaluator exploded");
+        opt::Outcome o;
+        REQUIRE_NOTHROW(o = opt::optimize(s, opts(2, thrower())));
+        int internal = 0;
+        for (const auto& e : o.history) {
+            if (e.status_text != "internal_error") continue;
+            ++internal;
+            CHECK_FALSE(e.feasible);
+            CHECK_FALSE(e.succeeded);
+            CHECK_FALSE(e.objective);
+            CHECK(e.message == "the evaluation failed: test: evaluator exploded");
+        }
+        CHECK(internal > 0);
+        CHECK(o.history.size() > 10);  // it went on past the first failure
+        REQUIRE(o.best);
+        CHECK(o.history[*o.best].status_text == "converged");
+        const auto j = opt::outcome_to_json(s, o);
+        bool recorded = false;
+        for (const auto& h : j["history"])
+            recorded = recorded || (h["status"] == "internal_error" && h["feasible"] == false &&
+                                    h["message"] == "the evaluation failed: test: evaluator exploded");
+        CHECK(recorded);
     }
 }
 
@@ -303,7 +326,9 @@ TEST_CASE("Bad studies get one clear line naming the file, the key, the value an
         {with(R"("objective": "cp")", R"("objective": "cp", "constraints": ["tension_min_N > 0"])"),
          {"constraints[0]", "METRIC >= NUMBER"}},
         {with(R"("objective": "cp")", R"("objective": "torque")"), {"objective", "torque", "cp, power_W"}},
-        {with(R"("objective": "cp")", R"("objective": "cp", "seeds": 3)"), {"seeds", "unknown key", "seed"}},
+        {with(R"("objective": "cp")", R"("objective": "cp", "seeds": 3)"),
+         {"test.json: seeds: unknown key 'seeds'; did you mean 'seed'?", "allowed keys: description, base,"}},
+        {with(R"("method": "orbit")", R"("method": "fast")"), {"test.json: method: unknown method 'fast'", "orbit"}},
         {with(R"("max_evaluations": 25)", R"("max_evaluations": 0)"), {"global.max_evaluations", "0", "[1, 1000000]"}},
         {with(R"("upper": 180})", R"("upper": 180, "start": 190})"), {"variables[0].start", "190", "[20, 180]"}},
         {with(R"({"dt": 0.008,)", R"({"dt": 0.008, "theta_asc": 30,)"), {"base", "theta_asc", "theta_dsc"}},
@@ -340,27 +365,51 @@ TEST_CASE("kite optimize writes the documented output and exits 2 on a bad study
     CHECK(fs::exists(d / "grid.csv"));
     CHECK(r.err.find("best:") != std::string::npos);
     CHECK(r.err.find("baseline:") != std::string::npos);
+    CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);  // one summary line
+    // kite_version first; the counters as integers.
+    const std::string out_text = slurp(d / "out.json");
+    CHECK(out_text.rfind("{\n  \"kite_version\": \"0.2.0\",\n  \"study\"", 0) == 0);
+    CHECK(slurp(d / "grid.json").rfind("{\n  \"kite_version\": \"0.2.0\",\n  \"study\"", 0) == 0);
+    CHECK(j["evaluations"].is_number_integer());
+    CHECK(j["best"]["evaluation"].is_number_integer());
+    CHECK(j["phases"][0]["evaluations"].is_number_integer());
+    CHECK(j["best"]["parameters"]["paper_cycles"].is_number_integer());
+    CHECK(j["best"]["parameters"]["max_steps"].is_number_integer());
+    CHECK(j["best"]["parameters"]["WLOAD"].is_number_float());
+    CHECK(j["study"].contains("method") == false);  // orbit by default
+    CHECK(j["best"]["status"] == "converged");
+
+    // --threads 0 (one per core) and --quiet: nothing on stderr, the outcome on stdout.
+    const Run quiet = kite_cli("optimize study.json --threads 0 --quiet", d);
+    CHECK(quiet.status == 0);
+    CHECK(quiet.err.empty());
+    CHECK(nlohmann::json::parse(quiet.out)["kite_version"] == "0.2.0");
+    const Run typo = kite_cli("optimize study.json --qiuet", d);
+    CHECK(typo.status == 2);
+    CHECK(typo.err.find("kite optimize: unknown option '--qiuet'; did you mean '--quiet'?") != std::string::npos);
 
     std::ofstream(d / "bad.json") << R"({"variables": [{"name": "WLOAD", "lower": 60, "upper": 140}], "objective": "cp",
         "local": {"algorithm": "LN_NOSUCH"}})";
     const Run bad = kite_cli("optimize bad.json --output bad_out.json", d);
     CHECK(bad.status == 2);
-    CHECK(bad.err.find("bad.json: local.algorithm: unknown algorithm 'LN_NOSUCH'; allowed: ") != std::string::npos);
+    CHECK(bad.err.find("bad.json: local.algorithm: unknown algorithm 'LN_NOSUCH'") != std::string::npos);
+    CHECK(bad.err.find("allowed: GN_DIRECT, ") != std::string::npos);
     CHECK(std::count(bad.err.begin(), bad.err.end(), '\n') == 1);
     CHECK(!fs::exists(d / "bad_out.json"));
 
-    // The four kinds of bad study the issue names, end to end.
+    // The four kinds of bad study (unknown parameter, bounds, algorithm, metric), end to end.
     const std::vector<std::pair<std::string, std::string>> bad_cases{
         {R"({"variables": [{"name": "WLOADS", "lower": 60, "upper": 140}], "objective": "cp", "local": {"algorithm": "LN_BOBYQA"}})",
-         "variables[0].name: unknown parameter 'WLOADS'; did you mean WLOAD"},
+         "variables[0].name: unknown parameter 'WLOADS'; did you mean 'WLOAD'?"},
         {R"({"variables": [{"name": "WLOAD", "lower": 160, "upper": 140}], "objective": "cp", "local": {"algorithm": "LN_BOBYQA"}})",
          "variables[0].lower: 160 must be below upper = 140"},
         {R"({"variables": [{"name": "WLOAD", "lower": 60, "upper": 140}], "objective": "cp", "global": {"algorithm": "DIRECT"}})",
-         "global.algorithm: unknown algorithm 'DIRECT'; allowed: GN_DIRECT,"},
+         "global.algorithm: unknown algorithm 'DIRECT'; did you mean 'GN_DIRECT'"},
         {R"({"variables": [{"name": "WLOAD", "lower": 60, "upper": 140}], "objective": "cp", "constraints": ["tension_N >= 0"], "local": {"algorithm": "LN_BOBYQA"}})",
-         "constraints[0]: 'tension_N >= 0': unknown metric 'tension_N'; allowed: power_W, cp,"},
+         "constraints[0]: 'tension_N >= 0': unknown metric 'tension_N' (allowed: power_W, cp,"},
         {R"({"variables": [{"name": "WLOAD", "lower": 60, "upper": 140}], "objective": "cp", "constraints": ["tension_mim_N >= 0"], "local": {"algorithm": "LN_BOBYQA"}})",
-         "constraints[0]: 'tension_mim_N >= 0': unknown metric 'tension_mim_N' (did you mean tension_min_N, tension_max_N?); allowed: power_W, cp,"}};
+         "constraints[0]: 'tension_mim_N >= 0': unknown metric 'tension_mim_N'; did you mean 'tension_min_N' or "
+         "'tension_max_N'? (allowed: power_W, cp,"}};
     for (const auto& [text, says] : bad_cases) {
         std::ofstream(d / "bad2.json") << text;
         const Run b = kite_cli("optimize bad2.json --output bad2_out.json", d);
@@ -501,4 +550,15 @@ TEST_CASE("Any registry parameter can be a variable: angles in degrees, integers
     const auto& b = o.history[*o.best];
     CHECK(b.x[0] == Approx(22.0).margin(0.5));
     CHECK(b.params.alpha_asc == Approx(b.x[0] * deg));
+    // The integer variable prints as an integer in every parameters object.
+    const auto j = opt::outcome_to_json(s, o);
+    CHECK(j["history"][0]["parameters"]["paper_cycles"].is_number_integer());
+    CHECK(j["best"]["variables"]["paper_cycles"].is_number_integer());
+    CHECK(j["best"]["parameters"]["paper_cycles"].is_number_integer());
+    CHECK(j["best"]["variables"]["alpha_asc"].is_number_float());
+}
+
+TEST_CASE("Optimisation studies run the orbit method unless they name another") {
+    CHECK(study_from(R"({"variables": [{"name": "WLOAD", "lower": 60, "upper": 140}], "objective": "cp",
+        "local": {"algorithm": "LN_BOBYQA"}})").method == Method::orbit);
 }

@@ -181,3 +181,31 @@ TEST_CASE("Cross-parameter checks") {
     kite::apply_assignment(q, "omegaF0=60");
     CHECK_NOTHROW(kite::finalize(q));
 }
+
+TEST_CASE("Integer parameters print as integers, the others as doubles") {
+    Params p;
+    const auto j = kite::to_json(p);
+    for (const auto& info : kite::registry()) {
+        INFO(info.name);
+        if (info.kind == kite::Kind::integer)
+            CHECK(j[std::string(info.name)].is_number_integer());
+        else
+            CHECK(j[std::string(info.name)].is_number_float());
+    }
+    CHECK(j.dump().find("\"paper_cycles\":15,") != std::string::npos);
+    CHECK(j.dump().find("\"max_steps\":2000000}") != std::string::npos);
+    const auto* cycles = kite::find_param("paper_cycles");
+    CHECK(kite::value_json(*cycles, 2.5).is_number_float());  // not whole: kept as it is
+    CHECK(kite::value_json(*kite::find_param("WLOAD"), 80.0).dump() == "80.0");
+}
+
+TEST_CASE("One wording for unknown names") {
+    CHECK(kite::unknown_name_message("command", "simulat", {"simulate"}) == "unknown command 'simulat'; did you mean 'simulate'?");
+    CHECK(kite::unknown_name_message("metric", "x", {}, "allowed: a, b") == "unknown metric 'x' (allowed: a, b)");
+    CHECK(kite::quoted_alternatives({"a", "b", "c"}) == "'a', 'b' or 'c'");
+    CHECK_THAT(error_of([] {
+                   Params p;
+                   kite::apply_assignment(p, "WLAOD=90");
+               }),
+               Catch::Contains("--set: unknown parameter 'WLAOD'; did you mean 'WLOAD'? ('kite params' lists them all)"));
+}

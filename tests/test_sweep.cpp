@@ -3,14 +3,17 @@
 #include "support.hpp"
 
 #include "kite/sweep.hpp"
+#include "kite/version.hpp"
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <vector>
 #include <fstream>
+#include <stdexcept>
 #include <string>
 
 using namespace kite_test;
@@ -95,12 +98,14 @@ TEST_CASE("Study errors name the file, the key path and what is allowed") {
         std::vector<const char*> says;
     };
     const Case cases[] = {
-        {R"({"name": "x", "axes": [{"parameter": "V0", "values": [5]}], "axis": []})", {"test.json", "axis", "allowed keys"}},
-        {R"({"name": "x", "axes": [{"parameter": "WLAOD", "values": [5]}]})", {"axes[0].parameter", "WLAOD", "WLOAD"}},
+        {R"({"name": "x", "axes": [{"parameter": "V0", "values": [5]}], "axis": []})",
+         {"test.json: axis: unknown key 'axis'; did you mean 'axes'?", "allowed keys"}},
+        {R"({"name": "x", "axes": [{"parameter": "WLAOD", "values": [5]}]})",
+         {"test.json: axes[0].parameter: unknown parameter 'WLAOD'; did you mean 'WLOAD'?"}},
         {R"({"name": "x", "axes": [{"parameter": "V0", "values": []}]})", {"axes[0].values", "empty"}},
         {R"({"name": "x", "axes": [{"parameter": "V0", "values": [5, -1]}]})", {"axes[0].values[1]", "V0", "range"}},
         {R"({"name": "x", "axes": [{"parameter": "V0", "range": {"from": 1, "to": 500, "count": 3}}]})",
-         {"axes[0].range.to", "500", "range"}},
+         {"test.json: axes[0].range.to: V0 = 500 is out of range; allowed (0, 40] m/s"}},
         {R"({"name": "x", "axes": [{"parameter": "V0", "range": {"from": 1, "to": 5, "count": 2.5}}]})",
          {"axes[0].range.count", "whole"}},
         {R"({"name": "x", "axes": [{"parameter": "V0", "values": [5], "range": {}}]})", {"axes[0]", "exactly one"}},
@@ -110,9 +115,11 @@ TEST_CASE("Study errors name the file, the key path and what is allowed") {
         {R"({"name": "x", "axes": [{"parameter": "V0", "values": [5]}, {"parameter": "V0", "values": [6]}]})",
          {"axes[1].parameter", "already varied"}},
         {R"({"name": "x", "axes": []})", {"axes", "at least one"}},
-        {R"({"name": "x"})", {"missing key \"axes\""}},
+        {R"({"name": "x"})", {"test.json: axes: missing", "a list of axes"}},
         {R"({"name": "x", "method": "fast", "axes": [{"parameter": "V0", "values": [5]}]})",
-         {"method", "fast", "paper", "converged"}},
+         {"test.json: method: unknown method 'fast'", "paper", "converged", "orbit"}},
+        {R"({"name": "x", "method": "orbitt", "axes": [{"parameter": "V0", "values": [5]}]})",
+         {"did you mean 'orbit'?"}},
         {R"({"name": "x", "base": {"WLOAD": "heavy"}, "axes": [{"parameter": "V0", "values": [5]}]})",
          {"base", "WLOAD", "number"}},
         {R"({"name": "x", "axes": [{"parameter": "V0", "values": [5]}],
@@ -328,6 +335,103 @@ TEST_CASE("A point that fails is recorded and the sweep goes on") {
     const std::string csv = kite::grid_csv(s, pts, run);
     CHECK_THAT(csv, Catch::StartsWith("index,WK,status,power_W,cp,"));
     CHECK_THAT(csv, Catch::Contains("\n1,5000.0,arm_out_of_range,,,"));
+}
+
+TEST_CASE("A linked product reads as a person writes it: 2.2 x 25 is 55") {
+    CHECK(kite::linked_value(2.2, 25.0) == 55.0);
+    CHECK(2.2 * 25.0 != 55.0);  // the binary product the rule corrects
+    CHECK(kite::linked_value(0.1, 3.0) == 0.3);
+    CHECK(kite::linked_value(2.2, 35.0) == 77.0);
+    // A product that needs all 17 digits is left alone.
+    CHECK(kite::linked_value(1.0 / 3.0, 1.0) == 1.0 / 3.0);
+    CHECK(kite::linked_value(0.0, 5.0) == 0.0);
+    const auto s = study(R"({"name": "l", "axes": [{"parameter": "AK", "values": [15, 20, 25, 30, 35]}],
+                              "links": [{"parameter": "WK", "proportional_to": "AK", "factor": 2.2}]})");
+    const auto pts = kite::expand(s);
+    const double wk[] = {33, 44, 55, 66, 77};
+    for (std::size_t i = 0; i < pts.size(); ++i) CHECK(user(pts[i], "WK") == wk[i]);
+    CHECK(kite::to_json(pts[2]).dump().find("\"WK\":55.0,") != std::string::npos);
+}
+
+TEST_CASE("The grid and the checkpoint name the kite version first; integer parameters print as integers") {
+    const auto d = scratch("version");
+    const auto s = study(R"({"name": "v", "axes": [{"parameter": "WLOAD", "values": [70, 90]}]})");
+    const auto pts = kite::expand(s);
+    kite::SweepOptions o;
+    o.checkpoint = (d / "v.checkpoint").string();
+    std::atomic<bool> stop{false};
+    o.cancel = &stop;
+    o.threads = 1;
+    o.progress = [&](std::size_t done, std::size_t) { stop = done >= 1; };
+    const auto part = kite::run_sweep(s, pts, o);
+    REQUIRE_FALSE(part.complete);
+    const std::string ck = slurp(o.checkpoint);
+    CHECK_THAT(ck, Catch::StartsWith("{\"kite_version\":\"" + std::string(kite::kVersion) + "\","));
+    // A checkpoint written by another version is refused.
+    std::string other = ck;
+    other.replace(other.find(kite::kVersion), std::string(kite::kVersion).size(), "0.0.1");
+    std::ofstream(o.checkpoint, std::ios::trunc) << other;
+    o.cancel = nullptr;
+    o.progress = {};
+    o.resume = true;
+    CHECK_THROWS_WITH(kite::run_sweep(s, pts, o), Catch::Contains("different study or version"));
+
+    const auto whole = kite::run_sweep(s, pts, {});
+    const std::string text = kite::grid_json(s, pts, whole).dump(2);
+    CHECK_THAT(text, Catch::StartsWith("{\n  \"kite_version\": \"" + std::string(kite::kVersion) + "\",\n  \"study\""));
+    for (const char* integer : {"\"paper_cycles\": 15,", "\"integrator\": 0,", "\"orbit_max_iter\": 40,",
+                                "\"max_steps\": 2000000"}) {
+        INFO(integer);
+        CHECK(text.find(integer) != std::string::npos);
+    }
+    CHECK(text.find("\"WLOAD\": 70.0,") != std::string::npos);  // a real parameter stays a double
+}
+
+TEST_CASE("One evaluation's failure policy and the parallel slots") {
+    const kite::PointResult bad = kite::evaluate_guarded([]() -> kite::Result { throw std::runtime_error("boom"); });
+    CHECK(bad.status == kite::kInternalErrorStatus);
+    CHECK_FALSE(bad.ok);
+    CHECK_FALSE(bad.code.has_value());
+    CHECK(bad.message == "the evaluation failed: boom");
+    const kite::PointResult good = kite::evaluate_guarded([] { return kite::simulate(kite::Params{}, kite::Method::orbit); });
+    CHECK(good.ok);
+    CHECK(good.status == "converged");
+    CHECK(good.code == kite::Status::converged);
+
+    for (const int threads : {0, 1, 2}) {
+        std::vector<int> slots(17, -1);
+        kite::for_each_slot(slots.size(), threads, [&](std::size_t k) { slots[k] = static_cast<int>(k * k); });
+        for (std::size_t k = 0; k < slots.size(); ++k) CHECK(slots[k] == static_cast<int>(k * k));
+    }
+    // An exception in a task: the other tasks still run, the lowest slot's is rethrown.
+    std::vector<int> ran(8, 0);
+    CHECK_THROWS_WITH(kite::for_each_slot(ran.size(), 2,
+                                          [&](std::size_t k) {
+                                              ran[k] = 1;
+                                              if (k == 3 || k == 6) throw std::runtime_error("task " + std::to_string(k));
+                                          }),
+                      "task 3");
+    CHECK(std::count(ran.begin(), ran.end(), 1) == 8);
+}
+
+TEST_CASE("kite sweep: --threads 0, --quiet, did you mean for a misspelt option, orbit by default") {
+    const auto d = scratch("sweep_opts");
+    std::ofstream(d / "s.json") << R"({"name": "o", "axes": [{"parameter": "WLOAD", "values": [70, 90]}]})";
+    const Run zero = run_kite("sweep s.json --threads 0 --quiet", d);
+    CHECK(zero.status == 0);
+    CHECK(zero.err.empty());
+    CHECK(zero.out.empty());
+    CHECK(kite::load_study((d / "s.json").string()).method == kite::Method::orbit);
+    const Run loud = run_kite("sweep s.json --threads 2", d);
+    CHECK(loud.status == 0);
+    CHECK(lines(loud.err) == 1);  // the summary line (no progress line: stderr is not a terminal)
+    const Run typo = run_kite("sweep s.json --thread 2", d);
+    CHECK(typo.status == 2);
+    CHECK(lines(typo.err) == 1);
+    CHECK_THAT(typo.err, Catch::Contains("kite sweep: unknown option '--thread'; did you mean '--threads'?"));
+    const Run too_many = run_kite("sweep s.json --threads 2000", d);
+    CHECK(too_many.status == 2);
+    CHECK_THAT(too_many.err, Catch::Contains("--threads"));
 }
 
 TEST_CASE("kite sweep writes the grid and CSV, resumes, and rejects bad study files with exit status 2") {

@@ -6,6 +6,7 @@
 #include <array>
 #include <cctype>
 #include <charconv>
+#include <cstdint>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -108,15 +109,8 @@ std::string format_number(double v) {
 }
 
 [[noreturn]] void unknown_name(std::string_view name, std::string_view source) {
-    std::string msg = std::string(source) + ": unknown parameter '" + std::string(name) + "'";
-    const auto near = close_matches(name);
-    if (!near.empty()) {
-        msg += "; did you mean ";
-        for (std::size_t i = 0; i < near.size(); ++i) msg += (i ? ", " : "") + near[i];
-        msg += "?";
-    }
-    msg += " ('kite params' lists them all)";
-    throw InputError(msg);
+    throw InputError(std::string(source) + ": " +
+                     unknown_name_message("parameter", name, close_matches(name), "'kite params' lists them all"));
 }
 
 }  // namespace
@@ -158,6 +152,23 @@ std::vector<std::string> close_matches(std::string_view name, std::span<const st
     std::vector<std::string> out;
     for (std::size_t i = 0; i < scored.size() && i < 5; ++i) out.push_back(scored[i].second);
     return out;
+}
+
+std::string quoted_alternatives(const std::vector<std::string>& names) {
+    std::string out;
+    for (std::size_t i = 0; i < names.size(); ++i) {
+        if (i > 0) out += i + 1 == names.size() ? " or " : ", ";
+        out += "'" + names[i] + "'";
+    }
+    return out;
+}
+
+std::string unknown_name_message(std::string_view kind, std::string_view name, const std::vector<std::string>& near,
+                                 std::string_view allowed) {
+    std::string msg = "unknown " + std::string(kind) + " '" + std::string(name) + "'";
+    if (!near.empty()) msg += "; did you mean " + quoted_alternatives(near) + "?";
+    if (!allowed.empty()) msg += " (" + std::string(allowed) + ")";
+    return msg;
 }
 
 std::string range_text(const ParamInfo& info) {
@@ -247,9 +258,16 @@ void finalize(Params& p, std::string_view source) {
                          " rad/s, n = " + format_number(n) + "); the sprag clutch would already have engaged");
 }
 
+nlohmann::ordered_json value_json(const ParamInfo& info, double value) {
+    // The registry bounds every integer parameter well inside int64's exact range.
+    if (info.kind == Kind::integer && std::isfinite(value) && value == std::floor(value) && std::abs(value) < 9.0e15)
+        return static_cast<std::int64_t>(value);
+    return value;
+}
+
 nlohmann::ordered_json to_json(const Params& p) {
     nlohmann::ordered_json j = nlohmann::ordered_json::object();
-    for (const auto& info : kRegistry) j[std::string(info.name)] = get_user(p, info);
+    for (const auto& info : kRegistry) j[std::string(info.name)] = value_json(info, get_user(p, info));
     return j;
 }
 

@@ -4,8 +4,9 @@
 // tolerances and first steps are fractions of each variable's range whatever its unit.
 //
 // What NLopt sees (maximised):
-//   - a failed evaluation (the design did not converge, left the valid range, or was an
-//     invalid combination): -kFailedValue, and every constraint violated by kFailedValue;
+//   - a failed evaluation (the design did not converge, left the valid range, was an
+//     invalid combination, or its evaluation threw: status internal_error): -kFailedValue,
+//     and every constraint violated by kFailedValue;
 //   - with an algorithm that takes constraints (COBYLA, ISRES, ORIG_DIRECT, AGS): the
 //     objective, and each constraint's excess (metric - bound, in units of its scale);
 //   - with any other algorithm: the objective when every constraint is met, otherwise
@@ -17,8 +18,9 @@
 // the answer.
 #include "kite/optimize.hpp"
 
+#include "kite/batch.hpp"
+
 #include <nlopt.hpp>
-#include <omp.h>
 
 #include <algorithm>
 #include <chrono>
@@ -104,16 +106,17 @@ void judge(const Study& s, Evaluation& e) {
     e.feasible = e.violation == 0.0;
 }
 
+// One evaluation under the batch failure policy: an exception is an internal_error.
 Evaluation evaluate_params(const Study& s, const Params& p, std::vector<double> x, const Evaluator& evaluate) {
     Evaluation e;
     e.x = std::move(x);
     e.params = p;
-    const Result r = evaluate ? evaluate(p, s.method) : default_simulate(p, s.method);
-    e.status = r.status;
-    e.status_text = std::string(status_name(r.status));
-    e.succeeded = is_success(r.status);
-    e.message = r.message;
-    e.metrics = r.metrics;
+    PointResult r = evaluate_guarded([&] { return evaluate ? evaluate(p, s.method) : default_simulate(p, s.method); });
+    if (r.code) e.status = *r.code;
+    e.status_text = std::move(r.status);
+    e.succeeded = r.ok;
+    e.message = std::move(r.message);
+    e.metrics = std::move(r.metrics);
     judge(s, e);
     return e;
 }
@@ -173,8 +176,9 @@ struct Run {
         return -e.violation;
     }
 
-    // pagmo2's pattern: nothing escapes into NLopt's C code; the exception is kept, NLopt is
-    // told to stop, and optimize() rethrows it afterwards.
+    // pagmo2's pattern: nothing escapes into NLopt's C code. The evaluator's own exceptions
+    // are internal_error evaluations already (evaluate_params); anything else (the history
+    // failing to grow, say) is kept, NLopt is told to stop, and optimize() rethrows it.
     static double objective(unsigned, const double* u, double*, void* data) {
         auto* run = static_cast<Run*>(data);
         try {
@@ -374,16 +378,11 @@ Outcome optimize(const Study& s, const RunOptions& options) {
         // Pre-sized results; each start writes only its own slot, so any thread count gives
         // the same outcome.
         std::vector<RunOutput> runs(static_cast<std::size_t>(starts));
-        const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
-        for (int k = 0; k < starts; ++k) {
-            try {
-                runs[k] = run_phase(s, *s.local, "local", k, x0[k], derive_seed(s.seed, static_cast<std::uint64_t>(k) + 1),
-                                    evaluate, shared);
-            } catch (...) {
-                runs[k].error = std::current_exception();
-            }
-        }
+        for_each_slot(runs.size(), options.threads, [&](std::size_t k) {
+            const int start = static_cast<int>(k);
+            runs[k] = run_phase(s, *s.local, "local", start, x0[k], derive_seed(s.seed, static_cast<std::uint64_t>(k) + 1),
+                                evaluate, shared);
+        });
         for (auto& r : runs)
             if (r.error) std::rethrow_exception(r.error);
         for (auto& r : runs) {

@@ -1,9 +1,11 @@
 // The documents an optimisation writes: the outcome (best, result, history), and the
-// best points as a result grid in the sweep's format (JSON and CSV).
+// best points as a result grid (the sweep's writer, grid.hpp; JSON and CSV).
 #include "kite/optimize.hpp"
 
+#include "kite/grid.hpp"
+#include "kite/version.hpp"
+
 #include <cmath>
-#include <sstream>
 
 namespace kite::opt {
 
@@ -15,7 +17,8 @@ constexpr const char* kNoFeasible = "no feasible design was found at this step";
 
 ojson variables_json(const Study& s, const std::vector<double>& x) {
     ojson j = ojson::object();
-    for (std::size_t i = 0; i < s.variables.size() && i < x.size(); ++i) j[s.variables[i].name] = x[i];
+    for (std::size_t i = 0; i < s.variables.size() && i < x.size(); ++i)
+        j[s.variables[i].name] = value_json(*s.variables[i].info, x[i]);
     return j;
 }
 
@@ -63,34 +66,23 @@ ojson phase_json(const Study& s, const PhaseReport& r) {
     return j;
 }
 
-}  // namespace
+ojson best_json(const Study& s, const Outcome& o) {
+    if (!o.best) return nullptr;
+    const Evaluation& b = o.history[*o.best];
+    ojson best;
+    best["parameters"] = to_json(b.params);
+    best["variables"] = variables_json(s, b.x);
+    best["objective"] = *b.objective;
+    best["status"] = b.status_text;
+    best["constraints"] = constraints_json(s, b);
+    best["metrics"] = b.metrics.to_json();
+    best["evaluation"] = *o.best;  // its index in history
+    best["phase"] = b.phase;
+    if (b.phase == "local") best["start"] = b.start;
+    return best;
+}
 
-ojson outcome_to_json(const Study& s, const Outcome& o, bool with_study) {
-    ojson j;
-    if (with_study) j["study"] = s.source;
-    if (o.best) {
-        const Evaluation& b = o.history[*o.best];
-        ojson best;
-        best["parameters"] = to_json(b.params);
-        best["variables"] = variables_json(s, b.x);
-        best["objective"] = *b.objective;
-        best["status"] = b.status_text;
-        best["constraints"] = constraints_json(s, b);
-        best["metrics"] = b.metrics.to_json();
-        best["evaluation"] = *o.best;  // its index in history
-        best["phase"] = b.phase;
-        if (b.phase == "local") best["start"] = b.start;
-        j["best"] = best;
-    } else {
-        j["best"] = nullptr;
-    }
-    j["result"] = o.result;
-    j["evaluations"] = o.history.size();
-    j["seconds"] = o.seconds;
-    j["baseline"] = evaluation_json(s, o.baseline);
-    ojson phases = ojson::array();
-    for (const auto& r : o.phases) phases.push_back(phase_json(s, r));
-    j["phases"] = phases;
+ojson history_json(const Study& s, const Outcome& o) {
     ojson hist = ojson::array();
     for (const auto& e : o.history) {
         ojson h;
@@ -104,12 +96,32 @@ ojson outcome_to_json(const Study& s, const Outcome& o, bool with_study) {
         if (e.phase == "local") h["start"] = e.start;
         hist.push_back(h);
     }
-    j["history"] = hist;
+    return hist;
+}
+
+}  // namespace
+
+ojson outcome_to_json(const Study& s, const Outcome& o, bool with_study) {
+    ojson j;
+    if (with_study) {
+        j["kite_version"] = kVersion;
+        j["study"] = s.source;
+    }
+    j["best"] = best_json(s, o);
+    j["result"] = o.result;
+    j["evaluations"] = o.history.size();
+    j["seconds"] = o.seconds;
+    j["baseline"] = evaluation_json(s, o.baseline);
+    ojson phases = ojson::array();
+    for (const auto& r : o.phases) phases.push_back(phase_json(s, r));
+    j["phases"] = phases;
+    j["history"] = history_json(s, o);
     return j;
 }
 
 ojson continuation_to_json(const Study& s, const std::vector<StepOutcome>& steps) {
     ojson j;
+    j["kite_version"] = kVersion;
     j["study"] = s.source;
     j["continuation"] = s.continuation ? s.continuation->parameter : std::string();
     std::size_t evaluations = 0;
@@ -117,7 +129,10 @@ ojson continuation_to_json(const Study& s, const std::vector<StepOutcome>& steps
     ojson arr = ojson::array();
     for (const auto& st : steps) {
         ojson one;
-        one[s.continuation ? s.continuation->parameter : std::string("value")] = st.value;
+        if (s.continuation)
+            one[s.continuation->parameter] = value_json(*s.continuation->info, st.value);
+        else
+            one["value"] = st.value;
         const ojson body = outcome_to_json(s, st.outcome, false);
         for (const auto& [k, v] : body.items()) one[k] = v;
         arr.push_back(one);
@@ -140,66 +155,38 @@ static Params step_params(const Study& s, const StepOutcome& st) {
     return base;
 }
 
-ojson grid_json(const Study& s, const std::vector<StepOutcome>& steps) {
-    ojson j;
-    j["study"] = s.source;
-    ojson points = ojson::array();
-    int converged = 0, failed = 0;
-    double seconds = 0.0;
-    for (const auto& st : steps) {
-        const Outcome& o = st.outcome;
-        ojson p;
-        p["parameters"] = to_json(step_params(s, st));
+// The grid's points: each step's best design, or its base design as "infeasible".
+static std::vector<GridPoint> step_points(const Study& s, const std::vector<StepOutcome>& steps) {
+    std::vector<GridPoint> out;
+    for (std::size_t i = 0; i < steps.size(); ++i) {
+        const Outcome& o = steps[i].outcome;
+        ojson r;
         if (o.best) {
             const Evaluation& b = o.history[*o.best];
-            p["status"] = b.status_text;
-            p["metrics"] = b.metrics.to_json();
-            ++converged;
+            r["status"] = b.status_text;
+            r["metrics"] = b.metrics.to_json();
         } else {
-            p["status"] = "infeasible";
-            p["message"] = kNoFeasible;
-            p["metrics"] = ojson::object();
-            ++failed;
+            r["status"] = "infeasible";
+            r["message"] = kNoFeasible;
+            r["metrics"] = ojson::object();
         }
-        points.push_back(p);
-        seconds += o.seconds;
+        out.push_back({i, step_params(s, steps[i]), std::move(r)});
     }
-    j["points"] = points;
-    j["summary"] = {{"points", steps.size()}, {"converged", converged}, {"failed", failed}, {"seconds", seconds}};
-    return j;
+    return out;
+}
+
+ojson grid_json(const Study& s, const std::vector<StepOutcome>& steps) {
+    double seconds = 0.0;
+    for (const auto& st : steps) seconds += st.outcome.seconds;
+    return grid_json(s.source, step_points(s, steps), steps.size(), seconds);
 }
 
 std::string grid_csv(const Study& s, const std::vector<StepOutcome>& steps) {
-    // The sweep's CSV layout: index, the parameters that vary (the continuation's, then the
-    // decision variables), status, every metric, message.
+    // The parameters that vary: the continuation's, then the decision variables.
     std::vector<const ParamInfo*> varying;
     if (s.continuation) varying.push_back(s.continuation->info);
     for (const auto& v : s.variables) varying.push_back(v.info);
-    const auto number = [](double v) { return ojson(v).dump(); };
-    std::ostringstream out;
-    out << "index";
-    for (const auto* p : varying) out << ',' << p->name;
-    out << ",status";
-    for (const auto m : metric_names()) out << ',' << m;
-    out << ",message\n";
-    for (std::size_t i = 0; i < steps.size(); ++i) {
-        const StepOutcome& st = steps[i];
-        const Params p = step_params(s, st);
-        out << i;
-        for (const auto* info : varying) out << ',' << number(get_user(p, *info));
-        if (!st.outcome.best) {
-            out << ",infeasible" << std::string(metric_names().size(), ',') << ",\"" << kNoFeasible << "\"\n";
-            continue;
-        }
-        const Evaluation& b = st.outcome.history[*st.outcome.best];
-        out << ',' << b.status_text;
-        for (const auto m : metric_names()) {
-            out << ',';
-            if (const auto v = b.metrics.get(m)) out << number(*v);
-        }
-        out << ",\n";
-    }
-    return out.str();
+    return grid_csv(varying, step_points(s, steps));
 }
 
 }  // namespace kite::opt

@@ -1,11 +1,14 @@
-// `kite bench`: benchmarks that print (they are not tests). `kite bench orbit` (also plain
-// `kite bench`) times the three ways to a steady state on the baseline and on design
-// points drawn from the ranges of the paper's figures, and measures each one's error in
-// Cp against a tight reference. Further benchmarks are sibling subcommands of `bench`.
+// `kite bench`: benchmarks that print (they are not tests), all in this file. `kite bench
+// orbit` (also plain `kite bench`) times the three ways to a steady state on the baseline
+// and on design points drawn from the ranges of the paper's figures, and measures each
+// one's error in Cp against a tight reference. `kite bench sweep` measures the sweep
+// engine's points per second on one and two threads, cold and with warm starts.
 #include "command.hpp"
 
+#include "kite/batch.hpp"
 #include "kite/params.hpp"
 #include "kite/simulate.hpp"
+#include "kite/sweep.hpp"
 
 #include <omp.h>
 
@@ -18,6 +21,7 @@
 #include <limits>
 #include <memory>
 #include <random>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -31,8 +35,9 @@ struct OrbitBenchOptions {
     int reps = 3;
     double reference_dt = 1e-4;
     double reference_rtol = 1e-12;
-    int threads = 0;  // for the reference only; 0: OpenMP's default
+    int threads = 0;  // for the reference only; 0: one per core
     std::vector<std::string> sets;  // applied to every point (the reference keeps its own solver)
+    bool quiet = false;  // the bench writes its report on stdout; nothing goes to stderr but errors
 };
 
 // A design point: a name for the table and its parameters.
@@ -137,9 +142,7 @@ int run_orbit_bench(const OrbitBenchOptions& o) {
     // slot); it is not timed.
     std::vector<Result> ref(n);
     const auto t_ref = std::chrono::steady_clock::now();
-    if (o.threads > 0) omp_set_num_threads(o.threads);
-#pragma omp parallel for schedule(dynamic)
-    for (std::size_t i = 0; i < n; ++i) {
+    for_each_slot(n, o.threads, [&](std::size_t i) {
         Params p = points[i].p;
         p.integrator = static_cast<double>(IntegratorKind::rk4);
         p.dt = o.reference_dt;
@@ -147,7 +150,7 @@ int run_orbit_bench(const OrbitBenchOptions& o) {
         p.t_max = 5000.0;  // the references converge within about 800 s
         p.max_steps = 1e9;  // the march to 1e-12 takes far more steps than an evaluation's default budget
         ref[i] = simulate(p, Method::converged);
-    }
+    });
     std::printf("reference: rk4, dt = %g s, located events, marched until the orbit agrees to %g (%.0f s wall)\n\n",
                 o.reference_dt, o.reference_rtol, seconds_since(t_ref));
 
@@ -258,6 +261,102 @@ int run_orbit_bench(const OrbitBenchOptions& o) {
     return kExitOk;
 }
 
+// The benchmark's study: 100 points around the baseline (4 wind speeds x 25 loads).
+nlohmann::ordered_json bench_study_json(const std::string& method, bool warm) {
+    auto j = nlohmann::ordered_json::parse(R"({
+      "name": "bench_sweep",
+      "description": "kite bench sweep: 4 wind speeds x 25 loads around the baseline",
+      "axes": [{"parameter": "V0", "values": [5, 5.5, 6, 6.5]},
+               {"parameter": "WLOAD", "range": {"from": 40, "to": 160, "count": 25}}]})");
+    j["method"] = method;
+    j["warm_start"] = warm;
+    return j;
+}
+
+// The grid without its timing, for comparing runs.
+std::string grid_text(const Study& study, const std::vector<Params>& points, const SweepRun& run) {
+    nlohmann::ordered_json g = grid_json(study, points, run);
+    g["summary"].erase("seconds");
+    return g.dump();
+}
+
+// Warm against cold, point by point: the same statuses, and Cp to the accuracy target.
+struct WarmAgainstCold {
+    std::size_t status_diff = 0, compared = 0;
+    double worst = 0.0;  // largest |dCp|/Cp
+};
+
+WarmAgainstCold compare(const nlohmann::ordered_json& cold, const nlohmann::ordered_json& warm) {
+    WarmAgainstCold out;
+    for (std::size_t i = 0; i < cold.size(); ++i) {
+        const auto& c = cold[i];
+        const auto& w = warm[i];
+        if (c["status"] != w["status"]) {
+            ++out.status_diff;
+            continue;
+        }
+        if (!c["metrics"].contains("cp")) continue;
+        const double a = c["metrics"]["cp"].get<double>(), b = w["metrics"]["cp"].get<double>();
+        out.worst = std::max(out.worst, std::abs(b - a) / std::abs(a));
+        ++out.compared;
+    }
+    return out;
+}
+
+int run_bench_sweep(const std::string& method_text) {
+    std::cout << "kite bench sweep: 100 points (4 V0 x 25 WLOAD), method " << method_text << ", " << omp_get_num_procs()
+              << " cores; each point from rest (cold) and with warm-start chains of up to " << kWarmChain
+              << " points (warm)\n";
+    std::cout << "start  threads  seconds  points/s\n";
+    double rate[2][2] = {{0, 0}, {0, 0}};  // [warm][threads - 1]
+    bool identical = true;
+    nlohmann::ordered_json grids[2];
+    for (const bool warm : {false, true}) {
+        const Study study = parse_study(bench_study_json(method_text, warm), "kite bench sweep");
+        const std::vector<Params> points = expand(study);
+        std::string first;
+        for (const int threads : {1, 2}) {
+            SweepOptions so;
+            so.threads = threads;
+            const SweepRun run = run_sweep(study, points, so);
+            const std::string text = grid_text(study, points, run);
+            if (first.empty()) first = text;
+            identical = identical && text == first;
+            const double r = static_cast<double>(points.size()) / run.seconds;
+            rate[warm][threads - 1] = r;
+            std::printf("%-7s%-9d%-9s%s\n", warm ? "warm" : "cold", threads, fixed(run.seconds, 2).c_str(),
+                        fixed(r, 2).c_str());
+            if (threads == 2) grids[warm] = grid_json(study, points, run)["points"];
+        }
+    }
+    const WarmAgainstCold cmp = compare(grids[0], grids[1]);
+    std::ostringstream err;
+    err.precision(2);
+    err << std::scientific << cmp.worst;
+    std::cout << "speed-up with 2 threads: cold " << fixed(rate[0][1] / rate[0][0], 2) << ", warm "
+              << fixed(rate[1][1] / rate[1][0], 2) << " (target >= 1.8); grids identical on 1 and 2 threads: "
+              << (identical ? "yes" : "NO") << '\n';
+    std::cout << "warm starts: " << fixed(rate[1][1] / rate[0][1], 2) << "x the points/s of cold on 2 threads ("
+              << fixed(rate[1][0] / rate[0][0], 2) << "x on 1); statuses that differ: " << cmp.status_diff
+              << "; worst |dCp|/Cp against cold over " << cmp.compared << " points: " << err.str()
+              << " (target <= 1e-6)\n";
+    return identical ? kExitOk : kExitInternal;
+}
+
+Command add_bench_sweep(CLI::App& bench) {
+    struct Options {
+        std::string method = "orbit";
+        bool quiet = false;  // the report goes to stdout; nothing goes to stderr but errors
+    };
+    auto o = std::make_shared<Options>();
+    CLI::App* app = bench.add_subcommand(
+        "sweep", "Points per second of the sweep engine on one and on two threads (100 points), from rest and with "
+        "warm starts, the ratios, and the warm grid's largest Cp difference from the cold one.");
+    app->add_option("--method", o->method, "Evaluation method of the benchmark's points.")->capture_default_str();
+    add_quiet_flag(*app, o->quiet);
+    return {app, [o] { return run_bench_sweep(o->method); }};
+}
+
 }  // namespace
 
 Command add_bench(CLI::App& parent) {
@@ -291,10 +390,8 @@ Command add_bench(CLI::App& parent) {
         ->type_name("NAME=VALUE")
         ->allow_extra_args(false)
         ->take_all();
-    orbit->add_option("--threads", o->threads,
-                      "Threads for the reference computation only (0: OpenMP's default); timings use one thread.")
-        ->check(CLI::Range(0, 1024))
-        ->capture_default_str();
+    add_threads_option(*orbit, o->threads, "for the reference computation only (timings use one thread)");
+    add_quiet_flag(*orbit, o->quiet);
 
     // The nested benchmarks: the one chosen runs; none chosen runs `orbit`.
     auto nested = std::make_shared<std::vector<Command>>();

@@ -1,5 +1,7 @@
 // The `kite` program's commands. Each command lives in its own file and registers itself
 // on the top-level app; main.cpp parses, dispatches and maps errors to exit statuses.
+// The options that several commands share (--threads, --output, --quiet) are added by
+// the helpers below, so they have the same check and the same words everywhere.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -10,16 +12,15 @@
 
 namespace kite::cli {
 
-// Exit statuses shared by every command (README "Exit status").
+// Exit statuses shared by every command.
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitInternal = 1;
 inline constexpr int kExitBadInput = 2;   // the input must be corrected; nothing was written
 inline constexpr int kExitFailedRun = 3;  // the work ran, but a result is not valid (see its status)
 
-inline const char* kExitFooter = R"(Exit status: 0 success; 2 bad input (nothing is written); 3 the model
-left its valid range or did not converge (the result's "status" says which); 1 internal error;
-130 or 143 a sweep stopped by SIGINT or SIGTERM (finish it with --resume).
-See README.md for the file formats and the statuses.)";
+inline const char* kExitFooter = R"(Exit status: 0 success; 2 bad input (nothing is written); 3 a run without a valid
+result (simulate: the result's "status" says why) or no feasible design (optimize);
+1 internal error; 130 or 143 a sweep stopped by SIGINT or SIGTERM (finish it with --resume).)";
 
 // A registered command: its subcommand and what runs when it was chosen. `run` may throw
 // kite::InputError (exit status 2); anything else escaping is an internal error.
@@ -34,8 +35,26 @@ Command add_sweep(CLI::App& parent);
 Command add_optimize(CLI::App& parent);
 // `kite bench` and its nested benchmarks (`kite bench orbit`, `kite bench sweep`).
 Command add_bench(CLI::App& parent);
-// Nested under `kite bench`.
-Command add_bench_sweep(CLI::App& bench);
+
+// --threads N: worker threads, 0 (the default) one per core, at most 1024.
+inline CLI::Option* add_threads_option(CLI::App& app, int& threads, const std::string& what = "") {
+    return app
+        .add_option("--threads", threads,
+                    "Worker threads" + (what.empty() ? std::string() : " " + what) +
+                        "; 0 (the default) uses one per core. Results never depend on it.")
+        ->type_name("N")
+        ->check(CLI::Range(0, 1024));
+}
+
+// --output FILE: the command's JSON result, written whole (a temporary file, then renamed).
+inline CLI::Option* add_output_option(CLI::App& app, std::string& file, const std::string& what) {
+    return app.add_option("--output", file, what + " (written whole, or not at all).")->type_name("FILE.json");
+}
+
+// --quiet: nothing on stderr but errors.
+inline CLI::Option* add_quiet_flag(CLI::App& app, bool& quiet) {
+    return app.add_flag("--quiet", quiet, "Nothing on stderr but errors: no progress line, no summary line.");
+}
 
 // The footer that lists the statuses and the metrics, for commands that report them.
 std::string statuses_and_metrics_text();

@@ -1,18 +1,16 @@
 // `kite optimize`: run an optimisation study, write its outcome as JSON, print a summary.
 #include "command.hpp"
+#include "progress.hpp"
 
+#include "kite/grid.hpp"
 #include "kite/io.hpp"
 #include "kite/optimize.hpp"
 #include "kite/params.hpp"
 
-#include <chrono>
-#include <cstdio>
 #include <iostream>
 #include <memory>
 #include <optional>
 #include <sstream>
-
-#include <unistd.h>
 
 namespace kite::cli {
 
@@ -23,6 +21,7 @@ struct OptimizeOptions {
     int threads = 0;
     std::string output_file;
     std::string grid_file;
+    bool quiet = false;
 };
 
 std::string fmt(double v, int precision = 6) {
@@ -30,13 +29,6 @@ std::string fmt(double v, int precision = 6) {
     s.precision(precision);
     s << v;
     return s.str();
-}
-
-std::string csv_beside(const std::string& json_path) {
-    const std::string ext = ".json";
-    if (json_path.size() > ext.size() && json_path.compare(json_path.size() - ext.size(), ext.size(), ext) == 0)
-        return json_path.substr(0, json_path.size() - ext.size()) + ".csv";
-    return json_path + ".csv";
 }
 
 std::string describe(const opt::Study& s, const opt::Evaluation& e) {
@@ -63,16 +55,26 @@ std::string variables_text(const opt::Study& s, const std::vector<double>& x) {
     return out;
 }
 
-// One short block per step on stderr.
-void summarise(const opt::Study& s, const opt::Outcome& o, const std::string& label) {
-    std::cerr << label << o.history.size() << " evaluations, " << fmt(o.seconds, 3) << " s, result " << o.result << '\n';
+// One summary line per step: evaluations, time, result, the best design and the baseline.
+std::string summary_text(const opt::Study& s, const opt::Outcome& o, const std::string& label) {
+    std::string line = label + std::to_string(o.history.size()) + " evaluations, " + fmt(o.seconds, 3) +
+                       " s, result " + o.result + "; best: ";
     if (o.best) {
         const auto& b = o.history[*o.best];
-        std::cerr << "  best:     " << variables_text(s, b.x) << "\n            " << describe(s, b) << '\n';
+        line += variables_text(s, b.x) + ": " + describe(s, b);
     } else {
-        std::cerr << "  best:     none: no evaluation was feasible\n";
+        line += "none: no evaluation was feasible";
     }
-    std::cerr << "  baseline: " << variables_text(s, o.baseline.x) << "\n            " << describe(s, o.baseline) << '\n';
+    return line + "; baseline: " + describe(s, o.baseline);
+}
+
+void open_outputs(const OptimizeOptions& o, std::optional<AtomicFile>& output, std::optional<AtomicFile>& grid,
+                  std::optional<AtomicFile>& grid_csv) {
+    if (!o.output_file.empty()) output.emplace(o.output_file);
+    if (!o.grid_file.empty()) {
+        grid.emplace(o.grid_file);
+        grid_csv.emplace(csv_path(o.grid_file));
+    }
 }
 
 int run_optimize(const OptimizeOptions& o) {
@@ -80,27 +82,17 @@ int run_optimize(const OptimizeOptions& o) {
 
     // Open the outputs first, so an unwritable path is an input error before any work.
     std::optional<AtomicFile> output, grid, grid_csv;
-    if (!o.output_file.empty()) output.emplace(o.output_file);
-    if (!o.grid_file.empty()) {
-        grid.emplace(o.grid_file);
-        grid_csv.emplace(csv_beside(o.grid_file));
-    }
+    open_outputs(o, output, grid, grid_csv);
 
     opt::RunOptions run;
     run.threads = o.threads;
-    const bool tty = ::isatty(STDERR_FILENO) != 0;
-    auto last = std::chrono::steady_clock::now();
-    if (tty)
-        run.progress = [&](int n, std::optional<double> best) {
-            const auto now = std::chrono::steady_clock::now();
-            if (now - last < std::chrono::milliseconds(200)) return;
-            last = now;
-            std::cerr << "\r  evaluations: " << n << ", best " << study.objective << ' '
-                      << (best ? fmt(*best) : std::string("(none feasible yet)")) << "   " << std::flush;
-        };
-
+    Progress progress("kite optimize " + o.study_file, o.quiet);
+    run.progress = [&](int n, std::optional<double> best) {
+        progress.show(std::to_string(n) + " evaluations, best " + study.objective + " " +
+                      (best ? fmt(*best) : std::string("(none feasible yet)")));
+    };
     const std::vector<opt::StepOutcome> steps = opt::run_continuation(study, run);
-    if (tty) std::cerr << "\r\033[K";
+    progress.finish();
 
     const auto doc = study.continuation ? opt::continuation_to_json(study, steps)
                                         : opt::outcome_to_json(study, steps.front().outcome);
@@ -118,10 +110,10 @@ int run_optimize(const OptimizeOptions& o) {
     for (const auto& st : steps) {
         std::string label = "kite optimize " + o.study_file + ": ";
         if (study.continuation) label += study.continuation->parameter + " = " + fmt(st.value) + ": ";
-        summarise(study, st.outcome, label);
+        summary_line(o.quiet, summary_text(study, st.outcome, label));
         all_found = all_found && st.outcome.best.has_value();
     }
-    if (!all_found) {
+    if (!all_found) {  // an error: printed even with --quiet
         std::cerr << "kite optimize: no feasible design was found" << (study.continuation ? " at some steps" : "")
                   << "; the output says which evaluations failed or violated which constraint\n";
         return kExitFailedRun;
@@ -136,22 +128,20 @@ Command add_optimize(CLI::App& parent) {
     CLI::App* cmd = parent.add_subcommand(
         "optimize",
         "Search named parameters for the maximum cp or power_W under constraints on any metric, with NLopt. "
-        "Writes {study, best, result, evaluations, seconds, baseline, phases, history} as JSON.");
-    cmd->add_option("STUDY", o->study_file, "Optimisation study file (README \"Optimisation\").")
+        "Writes {kite_version, study, best, result, evaluations, seconds, baseline, phases, history} as JSON.");
+    cmd->add_option("STUDY", o->study_file,
+                    "Optimisation study file: {\"variables\", \"objective\", \"global\"? and/or \"local\"?, "
+                    "\"constraints\"?, \"base\"?, \"method\"? (default orbit), \"starts\"?, \"seed\"?, "
+                    "\"continuation\"?, \"description\"?}.")
         ->type_name("STUDY.json")
         ->required();
-    cmd->add_option("--threads", o->threads,
-                    "Threads for the local starts (default: OpenMP's, e.g. OMP_NUM_THREADS). The result does not "
-                    "depend on it.")
-        ->type_name("N")
-        ->check(CLI::Range(1, 1024));
-    cmd->add_option("--output", o->output_file,
-                    "Write the outcome JSON to this file (whole or not at all) instead of stdout.")
-        ->type_name("FILE.json");
+    add_threads_option(*cmd, o->threads, "for the local starts");
+    add_output_option(*cmd, o->output_file, "Write the outcome JSON to this file instead of stdout");
     cmd->add_option("--grid", o->grid_file,
                     "Also write the best design of each step (one step unless the study has a continuation) as a "
                     "result grid in the sweep's format, and the same as CSV beside it (FILE.csv).")
         ->type_name("FILE.json");
+    add_quiet_flag(*cmd, o->quiet);
     cmd->footer(std::string("Algorithms: ") + [] {
         std::string s;
         for (const auto& a : opt::algorithm_names()) s += (s.empty() ? "" : " ") + a;

@@ -1,10 +1,14 @@
 // `kite simulate`: one design, its result as JSON and optionally its time trace.
 #include "command.hpp"
+#include "progress.hpp"
 
 #include "kite/io.hpp"
 #include "kite/params.hpp"
 #include "kite/simulate.hpp"
+#include "kite/version.hpp"
 
+#include <algorithm>
+#include <chrono>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -29,12 +33,13 @@ namespace {
 struct SimulateOptions {
     std::string params_file;
     std::vector<std::string> sets;
-    std::string method = "converged";
+    std::string method = "orbit";
     std::string trace_file;
     std::string output_file;
+    bool quiet = false;
 };
 
-int run_simulate(const SimulateOptions& o) {
+Params read_params(const SimulateOptions& o) {
     Params p;
     std::string source = "parameters";
     if (!o.params_file.empty()) {
@@ -44,8 +49,44 @@ int run_simulate(const SimulateOptions& o) {
     for (const auto& s : o.sets) apply_assignment(p, s);
     if (!o.sets.empty()) source += " with --set";
     finalize(p, source);
+    return p;
+}
+
+std::string result_text(const Params& p, Method method, const Result& r) {
+    nlohmann::ordered_json j;
+    j["kite_version"] = kVersion;
+    j["parameters"] = to_json(p);
+    j["method"] = method_name(method);
+    j["status"] = status_name(r.status);
+    if (!r.message.empty()) j["message"] = r.message;
+    j["metrics"] = r.metrics.to_json();
+    return j.dump(2) + "\n";
+}
+
+std::string summary_text(Method method, const Result& r, double seconds) {
+    std::ostringstream s;
+    s.precision(6);
+    s << "kite simulate: " << status_name(r.status) << " (method " << method_name(method) << ")";
+    if (const auto p = r.metrics.get("power_W")) s << ", power_W " << *p;
+    if (const auto c = r.metrics.get("cp")) s << ", cp " << *c;
+    s << ", in " << Progress::fixed(seconds, 3) << " s";
+    return s.str();
+}
+
+int run_simulate(const SimulateOptions& o) {
+    const Params p = read_params(o);
     const auto method = parse_method(o.method);
-    if (!method) throw InputError("--method " + o.method + ": unknown method; allowed: " + method_list());
+    if (!method) {
+        std::vector<std::string_view> names;
+        const std::string list = method_list(" ");
+        for (std::size_t at = 0; at < list.size();) {
+            const std::size_t end = std::min(list.find(' ', at), list.size());
+            names.push_back(std::string_view(list).substr(at, end - at));
+            at = end + 1;
+        }
+        throw InputError("--method: " + unknown_name_message("method", o.method, close_matches(o.method, names),
+                                                             "allowed: " + method_list()));
+    }
 
     // Open the outputs first, so an unwritable path is an input error before any work.
     std::optional<AtomicFile> output, trace_out;
@@ -53,27 +94,26 @@ int run_simulate(const SimulateOptions& o) {
     if (!o.trace_file.empty()) trace_out.emplace(o.trace_file);
 
     std::vector<TraceRow> trace;
+    const auto t0 = std::chrono::steady_clock::now();
     const Result r = simulate(p, *method, trace_out ? &trace : nullptr);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-    nlohmann::ordered_json j;
-    j["parameters"] = to_json(p);
-    j["method"] = method_name(*method);
-    j["status"] = status_name(r.status);
-    if (!r.message.empty()) j["message"] = r.message;
-    j["metrics"] = r.metrics.to_json();
-    const std::string text = j.dump(2) + "\n";
-    std::cout << text;
-    if (output) output->commit(text);
+    const std::string text = result_text(p, *method, r);
+    if (output)
+        output->commit(text);
+    else
+        std::cout << text;
     if (trace_out && is_success(r.status)) {
         std::ostringstream csv;
         write_trace_csv(csv, trace);
         trace_out->commit(csv.str());
     }
-    if (!is_success(r.status)) {
+    if (!is_success(r.status)) {  // an error: printed even with --quiet
         std::cerr << "kite simulate: status " << status_name(r.status) << ": " << r.message
                   << (trace_out ? " (no trace written)" : "") << '\n';
         return kExitFailedRun;
     }
+    summary_line(o.quiet, summary_text(*method, r, seconds));
     return kExitOk;
 }
 
@@ -83,7 +123,8 @@ Command add_simulate(CLI::App& parent) {
     auto o = std::make_shared<SimulateOptions>();
     CLI::App* sim = parent.add_subcommand(
         "simulate",
-        "Simulate one design and print its result as JSON: {parameters, method, status, message?, metrics}.");
+        "Simulate one design and print its result as JSON: {kite_version, parameters, method, status, message?, "
+        "metrics}.");
     sim->add_option("PARAMS", o->params_file,
                     "JSON file of parameters {\"NAME\": value, ...}; anything not given keeps its default (Table 2).")
         ->type_name("FILE.json");
@@ -94,21 +135,20 @@ Command add_simulate(CLI::App& parent) {
         ->allow_extra_args(false)
         ->take_all();
     sim->add_option("--method", o->method,
-                    "converged (default): march until the periodic orbit agrees to orbit_rtol between arm minima, "
-                    "then report that cycle. orbit: find the periodic orbit directly by Newton's method on the "
-                    "return map at the arm minimum (adaptive Dormand-Prince 5(4) by default), marching only if "
-                    "Newton fails; much faster, and it reports the orbit's stability. paper: the paper's procedure, "
-                    "discard t_discard s, average paper_cycles cycles. The integrator parameter picks rk4 or dopri5 "
-                    "for any method.")
+                    "orbit (default): find the periodic orbit directly by Newton's method on the return map at "
+                    "the arm minimum (adaptive Dormand-Prince 5(4) by default), marching only if Newton fails; "
+                    "fast, and it reports the orbit's stability. converged: the reference; march until the "
+                    "periodic orbit agrees to orbit_rtol between arm minima, then report that cycle (slow). "
+                    "paper: the paper's procedure, discard t_discard s, average paper_cycles cycles. The "
+                    "integrator parameter picks rk4 or dopri5 for any method.")
         ->type_name(method_list("|"))
         ->capture_default_str();
     sim->add_option("--trace", o->trace_file,
                     "Write the time series of the reported cycles to this CSV file (Figs. 3-5); "
                     "not written when the run fails.")
         ->type_name("FILE.csv");
-    sim->add_option("--output", o->output_file,
-                    "Also write the result JSON to this file (written whole or not at all).")
-        ->type_name("FILE.json");
+    add_output_option(*sim, o->output_file, "Write the result JSON to this file instead of stdout");
+    add_quiet_flag(*sim, o->quiet);
     sim->footer(statuses_and_metrics_text() + "\n\n" + kExitFooter);
     return {sim, [o] { return run_simulate(*o); }};
 }

@@ -1,6 +1,6 @@
 #include "kite/sweep.hpp"
 
-#include <omp.h>
+#include "kite/version.hpp"
 
 #include <cerrno>
 #include <algorithm>
@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstring>
 #include <exception>
+#include <mutex>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -28,38 +29,18 @@ constexpr const char* kCheckpointTag = "kitepower sweep checkpoint";
 // points of an older checkpoint would not match the ones this version evaluates.
 // Version 4: the orbit method's fallback march hands the orbit back to Newton's method,
 // which changes the points that fell back (to the orbit tolerance, and a few statuses),
-// and every point reports rhs_evaluations.
-constexpr int kCheckpointVersion = 4;
+// and every point reports rhs_evaluations. Version 5: the header names the kite version
+// that wrote it ("kite_version", first), and a checkpoint of another version is refused:
+// its points might not be the ones this version evaluates.
+constexpr int kCheckpointVersion = 5;
 
 BatchItem evaluate_one(const Params& p, Method method, const OrbitSeed* warm, bool want_seed) {
     BatchItem item;
-    try {
-        const Result r = simulate(p, method, nullptr, warm, want_seed ? &item.seed : nullptr);
-        item.ok = is_success(r.status);
-        item.status = std::string(status_name(r.status));
-        item.message = r.message;
-        item.metrics = r.metrics;
-    } catch (const std::exception& e) {
-        item.ok = false;
-        item.seed = OrbitSeed{};
-        item.status = kInternalErrorStatus;
-        item.message = std::string("the evaluation failed: ") + e.what();
-    }
+    OrbitSeed seed;
+    static_cast<PointResult&>(item) =
+        evaluate_guarded([&] { return simulate(p, method, nullptr, warm, want_seed ? &seed : nullptr); });
+    if (item.code) item.seed = seed;  // an evaluation that threw hands on no orbit
     return item;
-}
-
-Json result_json(const BatchItem& item) {
-    Json j;
-    j["status"] = item.status;
-    if (!item.message.empty()) j["message"] = item.message;
-    j["metrics"] = item.metrics.to_json();
-    return j;
-}
-
-bool is_success_name(const std::string& status) {
-    for (int s = 0; s <= static_cast<int>(Status::non_finite); ++s)
-        if (status == status_name(static_cast<Status>(s))) return is_success(static_cast<Status>(s));
-    return false;
 }
 
 // Appends whole lines to the checkpoint: one write() per line, so a kill leaves at most
@@ -96,6 +77,7 @@ private:
 
 Json header_json(const Study& s, std::size_t n) {
     Json h;
+    h["kite_version"] = kVersion;
     h["checkpoint"] = kCheckpointTag;
     h["version"] = kCheckpointVersion;
     h["points"] = n;
@@ -127,8 +109,8 @@ std::pair<std::size_t, std::size_t> read_checkpoint(const std::string& path, con
         if (line_no == 1) {
             if (!j.is_object() || j.value("checkpoint", "") != kCheckpointTag)
                 throw InputError(path + ": not a kitepower sweep checkpoint" + again);
-            if (j.value("version", 0) != kCheckpointVersion || j.value("points", std::size_t{0}) != results.size() ||
-                j["study"] != s.json)
+            if (j.value("version", 0) != kCheckpointVersion || j.value("kite_version", "") != kVersion ||
+                j.value("points", std::size_t{0}) != results.size() || j["study"] != s.json)
                 throw InputError(path + ": the checkpoint was written for a different study or version of " + s.source +
                                  again);
         } else {
@@ -166,17 +148,6 @@ std::pair<std::size_t, std::size_t> read_checkpoint(const std::string& path, con
     return {valid, count};
 }
 
-std::string number_text(double v) { return nlohmann::json(v).dump(); }
-
-std::string csv_quote(const std::string& s) {
-    std::string out = "\"";
-    for (const char c : s) {
-        if (c == '"') out += '"';
-        out += c;
-    }
-    return out + "\"";
-}
-
 // The chains as [begin, end) ranges of point indices, in point order.
 std::vector<std::pair<std::size_t, std::size_t>> chain_ranges(std::size_t n, const Chains& c) {
     const std::size_t row = std::max<std::size_t>(c.row, 1), len = std::max<std::size_t>(c.chain, 1);
@@ -192,37 +163,30 @@ void evaluate_all(const std::vector<Params>& points, Method method, int threads,
                   const std::function<void(std::size_t, const BatchItem&)>& on_done,
                   const std::function<bool(std::size_t)>& skip, const std::atomic<bool>* cancel,
                   const Chains& chains) {
-    const int nt = threads > 0 ? threads : omp_get_max_threads();
     const auto ranges = chain_ranges(points.size(), chains);
     const bool warm = chains.chain > 1;
-    const auto n = static_cast<long>(ranges.size());
-    std::exception_ptr callback_error;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(nt)
-    for (long k = 0; k < n; ++k) {
-        const auto [begin, end] = ranges[static_cast<std::size_t>(k)];
+    std::mutex done_mutex;
+    std::atomic<bool> failed{false};  // on_done threw: evaluate nothing more
+    for_each_slot(ranges.size(), threads, [&](std::size_t k) {
+        const auto [begin, end] = ranges[k];
         OrbitSeed seed;  // the orbit of the chain's previous point, if it converged
         for (std::size_t i = begin; i < end; ++i) {
-            if (cancel && cancel->load()) break;
+            if ((cancel && cancel->load()) || failed.load()) break;
             if (skip && skip(i)) {
                 seed = warm && chains.seed_of ? chains.seed_of(i) : OrbitSeed{};
                 continue;
             }
             const BatchItem item = evaluate_one(points[i], method, warm && seed.valid() ? &seed : nullptr, warm);
             seed = item.seed;
-#pragma omp critical(kite_evaluate_all)
-            {
-                // An exception must not leave an OpenMP region: keep the first, stop the rest.
-                if (!callback_error) {
-                    try {
-                        on_done(i, item);
-                    } catch (...) {
-                        callback_error = std::current_exception();
-                    }
-                }
+            const std::lock_guard lock(done_mutex);
+            try {
+                on_done(i, item);
+            } catch (...) {
+                failed = true;
+                throw;  // for_each_slot rethrows it once the other chains stop
             }
         }
-    }
-    if (callback_error) std::rethrow_exception(callback_error);
+    });
 }
 
 SweepRun run_sweep(const Study& s, const std::vector<Params>& points, const SweepOptions& o) {
@@ -287,62 +251,25 @@ SweepRun run_sweep(const Study& s, const std::vector<Params>& points, const Swee
     return run;
 }
 
+namespace {
+
+std::vector<GridPoint> grid_points(const std::vector<Params>& points, const SweepRun& run) {
+    std::vector<GridPoint> out;
+    for (std::size_t i = 0; i < points.size(); ++i)
+        if (!run.results[i].is_null()) out.push_back({i, points[i], run.results[i]});
+    return out;
+}
+
+}  // namespace
+
 Json grid_json(const Study& s, const std::vector<Params>& points, const SweepRun& run) {
-    Json g;
-    g["study"] = s.json;
-    Json list = Json::array();
-    std::size_t ok = 0, failed = 0;
-    for (std::size_t i = 0; i < points.size(); ++i) {
-        const Json& r = run.results[i];
-        if (r.is_null()) continue;
-        Json p;
-        p["parameters"] = to_json(points[i]);
-        for (const auto& [k, v] : r.items()) p[k] = v;
-        (is_success_name(r["status"].get<std::string>()) ? ok : failed) += 1;
-        list.push_back(std::move(p));
-    }
-    g["points"] = std::move(list);
-    Json summary;
-    summary["points"] = points.size();
-    summary["converged"] = ok;
-    summary["failed"] = failed;
-    summary["seconds"] = run.seconds;
-    g["summary"] = std::move(summary);
-    return g;
+    return grid_json(s.json, grid_points(points, run), points.size(), run.seconds);
 }
 
 std::string grid_csv(const Study& s, const std::vector<Params>& points, const SweepRun& run) {
-    std::ostringstream out;
-    const auto varying = s.varying();
-    out << "index";
-    for (const auto* p : varying) out << ',' << p->name;
-    out << ",status";
-    for (const auto m : metric_names()) out << ',' << m;
-    out << ",message\n";
-    for (std::size_t i = 0; i < points.size(); ++i) {
-        const Json& r = run.results[i];
-        if (r.is_null()) continue;
-        out << i;
-        for (const auto* p : varying) out << ',' << number_text(get_user(points[i], *p));
-        out << ',' << r["status"].get<std::string>();
-        const Json& m = r["metrics"];
-        for (const auto name : metric_names()) {
-            out << ',';
-            const auto it = m.find(std::string(name));
-            if (it != m.end()) out << it->dump();
-        }
-        out << ',' << (r.contains("message") ? csv_quote(r["message"].get<std::string>()) : "") << '\n';
-    }
-    return out.str();
+    return grid_csv(s.varying(), grid_points(points, run));
 }
 
 std::string checkpoint_path(const std::string& output) { return output + ".checkpoint"; }
-
-std::string csv_path(const std::string& output) {
-    const std::string ext = ".json";
-    if (output.size() > ext.size() && output.compare(output.size() - ext.size(), ext.size(), ext) == 0)
-        return output.substr(0, output.size() - ext.size()) + ".csv";
-    return output + ".csv";
-}
 
 }  // namespace kite

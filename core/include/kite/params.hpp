@@ -19,7 +19,7 @@ namespace kite {
 
 inline constexpr double deg = std::numbers::pi / 180.0;  // one degree in radians
 
-// Defaults are the paper's baseline (Table 2, signs restored in MODEL.md section 7).
+// Defaults are the paper's baseline (Table 2, with the signs restored as docs/model.md explains).
 // Angles are stored in radians.
 struct Params {
     // Kite and its aerodynamics (Eqs. 5-8)
@@ -117,6 +117,13 @@ const ParamInfo* find_param(std::string_view name);
 std::vector<std::string> close_matches(std::string_view name);
 // The same among any list of names (metric names, for example).
 std::vector<std::string> close_matches(std::string_view name, std::span<const std::string_view> candidates);
+// The one wording of an unknown name, for parameters, metrics, keys, commands and options:
+// "unknown KIND 'NAME'; did you mean 'A' or 'B'? (ALLOWED)", the question only when `near`
+// has names and the parenthesis only when `allowed` is not empty.
+std::string unknown_name_message(std::string_view kind, std::string_view name, const std::vector<std::string>& near,
+                                 std::string_view allowed = {});
+// "'A'", "'A' or 'B'", "'A', 'B' or 'C'".
+std::string quoted_alternatives(const std::vector<std::string>& names);
 // "(0, 1000]" style text of a parameter's range.
 std::string range_text(const ParamInfo& info);
 
@@ -140,7 +147,11 @@ void apply_file(Params& p, const std::string& path);
 // the initial state is consistent with the clutch. Throws InputError.
 void finalize(Params& p, std::string_view source = "parameters");
 
-// Every parameter by name, interface units, registry order.
+// A parameter's value (interface units) as JSON: an integer parameter (Kind::integer)
+// holding a whole value prints as an integer (15, not 15.0); anything else as a double.
+nlohmann::ordered_json value_json(const ParamInfo& info, double value);
+
+// Every parameter by name, interface units, registry order (integers as integers).
 nlohmann::ordered_json to_json(const Params& p);
 
 }  // namespace kite

@@ -72,7 +72,7 @@ struct Study {
     nlohmann::ordered_json source;  // the study as read
     std::string file;               // where it was read from, for messages
     Params base;                    // base parameters, finalized
-    Method method = Method::converged;
+    Method method = Method::orbit;  // the study's "method", default orbit
     std::vector<Variable> variables;
     std::string objective = "cp";   // "cp" or "power_W", maximised
     std::vector<Constraint> constraints;
@@ -87,11 +87,11 @@ struct Study {
 };
 
 // The objectives a study may maximise. Both are non-negative, so every infeasible point can
-// be ranked below every feasible one (see README "Optimisation").
+// be ranked below every feasible one (optimize.cpp says how).
 const std::vector<std::string>& objective_names();
 // The NLopt algorithms a study may name: the derivative-free ones that need no
-// subsidiary optimiser. (The simulator gives no gradients; constraints are handled as
-// described in the README, so AUGLAG and MLSL wrappers are not needed.)
+// subsidiary optimiser. (The simulator gives no gradients; constraints are handled by
+// ranking infeasible points below feasible ones, so AUGLAG and MLSL wrappers are not needed.)
 std::vector<std::string> algorithm_names();
 // True for the algorithms above that take nonlinear inequality constraints themselves.
 bool supports_constraints(std::string_view algorithm);
@@ -108,7 +108,7 @@ struct Evaluation {
     std::vector<double> x;          // decision variables, interface units, study order
     Params params;                  // every parameter as evaluated
     Status status = Status::not_converged;
-    std::string status_text;        // status_name(status), or "invalid_parameters"
+    std::string status_text;        // status_name(status), "invalid_parameters" or "internal_error"
     std::string message;
     Metrics metrics;
     bool succeeded = false;         // a valid result (is_success) with the objective and constrained metrics computed
@@ -147,8 +147,9 @@ struct RunOptions {
 };
 
 // Runs one optimisation of `study` (its continuation, if any, is ignored). An exception
-// thrown by the evaluator inside NLopt's callback stops NLopt and is rethrown here.
-// The same study gives the same outcome on any number of threads.
+// thrown by the evaluator is the failure policy of every batch (evaluate_guarded,
+// batch.hpp): that evaluation is recorded with status "internal_error", infeasible, and
+// the optimisation goes on. The same study gives the same outcome on any number of threads.
 Outcome optimize(const Study& study, const RunOptions& options = {});
 
 struct StepOutcome {
@@ -162,18 +163,20 @@ std::vector<StepOutcome> run_continuation(const Study& study, const RunOptions& 
 
 // Evaluates the decision variables `x` (interface units) on the study's base parameters.
 // Never throws for a bad design: invalid combinations (finalize() refusing them) come
-// back with status_text "invalid_parameters" and count as infeasible.
+// back with status_text "invalid_parameters", an evaluator that throws with
+// "internal_error"; both count as infeasible.
 Evaluation evaluate_point(const Study& study, const std::vector<double>& x, const Evaluator& evaluate = {});
 
-// The output document of `kite optimize` for a study without continuation:
-// {"study", "best", "result", "evaluations", "phases", "baseline", "history", "seconds"}.
+// The output document of `kite optimize` for a study without continuation: {"kite_version",
+// "study", "best", "result", "evaluations", "seconds", "baseline", "phases", "history"}.
 nlohmann::ordered_json outcome_to_json(const Study& study, const Outcome& outcome, bool with_study = true);
-// For a continuation study: {"study", "continuation", "steps": [outcome without study], "evaluations", "seconds"}.
+// For a continuation study: {"kite_version", "study", "continuation", "evaluations", "seconds",
+// "steps": [outcome without kite_version and study]}.
 nlohmann::ordered_json continuation_to_json(const Study& study, const std::vector<StepOutcome>& steps);
 
-// The best point of each step (a plain study has one step) as a result grid in the sweep's
-// format: {"study", "points": [{"parameters", "status", "metrics"}], "summary"}. A step
-// with no feasible point is written with status "infeasible" and no metrics.
+// The best point of each step (a plain study has one step) as a result grid (grid.hpp):
+// {"kite_version", "study", "points": [{"parameters", "status", "metrics"}], "summary"}. A
+// step with no feasible point is written with status "infeasible" and no metrics.
 nlohmann::ordered_json grid_json(const Study& study, const std::vector<StepOutcome>& steps);
 // The same grid as CSV, in the sweep's layout: index, the parameters that vary (the
 // continuation's, then the variables), status, every metric (empty when absent), message.

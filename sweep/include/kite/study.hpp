@@ -1,16 +1,17 @@
 // Sweep studies: a study file names base parameters and axes; expanding it gives the
 // list of parameter sets, in a fixed order, that the sweep engine evaluates.
 //
-// File format (README "Sweep studies"):
-//   {"name": "...", "description": "...", "method": "converged", "warm_start": true,
+// File format:
+//   {"name": "...", "description": "...", "method": "orbit", "warm_start": true,
 //    "base": {"NAME": value, ...},
 //    "axes": [{"parameter": "V0", "values": [5, 6, 7]},
 //             {"parameter": "WLOAD", "range": {"from": 20, "to": 200, "count": 19}},
 //             {"zip": [{"parameter": ..., ...}, {"parameter": ..., ...}]}],
 //    "links": [{"parameter": "WK", "proportional_to": "AK", "factor": 2.2}]}
-// Axes combine as a product, the first axis outermost (slowest) and the last innermost.
-// The axes inside a "zip" advance together and must have the same length. A link sets
-// its parameter to factor x the other parameter's value at each point (interface units).
+// "method" defaults to "orbit". Axes combine as a product, the first axis outermost
+// (slowest) and the last innermost. The axes inside a "zip" advance together and must
+// have the same length. A link sets its parameter to factor x the other parameter's
+// value at each point (interface units).
 // With "warm_start" (the default) the points are evaluated in chains of up to kWarmChain
 // consecutive points along the innermost axis, each started from the orbit of the one
 // before it (see sweep.hpp).
@@ -57,7 +58,7 @@ struct Study {
     std::string source;           // the file it came from, for messages
     std::string name;
     std::string description;
-    Method method = Method::converged;
+    Method method = Method::orbit;
     bool warm_start = true;       // start each point from its chain predecessor's orbit
     Params base;                  // defaults with "base" applied (not finalized)
     std::vector<AxisGroup> groups;
@@ -72,6 +73,10 @@ struct Study {
     // The parameters that vary between points: axis parameters, then link targets.
     std::vector<const ParamInfo*> varying() const;
 };
+
+// A linked parameter's value, factor x source, without binary noise: 2.2 x 25 gives 55,
+// not 55.00000000000001 (the rule is at the definition).
+double linked_value(double factor, double source);
 
 // Parses and checks a study; every problem is an InputError naming `source`, the key path
 // and what is allowed. Values are range-checked here; expand() checks each whole point.

@@ -1,8 +1,8 @@
 // The sweep engine: evaluates a study's points in parallel, deterministically, with a
 // checkpoint so an interrupted sweep loses nothing, and builds the result grid.
 //
-// Determinism (DESIGN.md principle 6): the points are listed first, the results are
-// pre-sized and each task writes only its own slot. A task is one point, or with warm
+// Determinism: the points are listed first, the results are pre-sized and each task
+// writes only its own slot (for_each_slot, batch.hpp). A task is one point, or with warm
 // starts one chain of consecutive points evaluated in order, each started from the orbit
 // of the one before it; the chains are fixed by the study, so the grid is the same on any
 // number of threads. Each finished point is appended to the checkpoint as one JSON line
@@ -11,6 +11,8 @@
 // gives, byte for byte.
 #pragma once
 
+#include "kite/batch.hpp"
+#include "kite/grid.hpp"
 #include "kite/study.hpp"
 
 #include <nlohmann/json.hpp>
@@ -23,20 +25,13 @@
 
 namespace kite {
 
-// Status recorded for a point whose evaluation threw (out of memory, say): the sweep
-// records it and goes on.
-inline constexpr const char* kInternalErrorStatus = "internal_error";
-
 // Evaluates `points` with `threads` OpenMP threads (0: one per core). `on_done(i, r)` is
 // called for each point as it finishes, one call at a time, from whichever thread ran it.
 // A point is skipped when `skip` says so or once `cancel` is set. Exceptions from a
-// point's evaluation become a failed result with status kInternalErrorStatus.
-struct BatchItem {
-    bool ok = false;            // the status is a success (converged, completed)
-    std::string status;
-    std::string message;
-    Metrics metrics;
-    OrbitSeed seed;             // with warm starts, the orbit found (valid() when converged)
+// point's evaluation become a failed result with status kInternalErrorStatus (the
+// failure policy of evaluate_guarded, batch.hpp).
+struct BatchItem : PointResult {
+    OrbitSeed seed;  // with warm starts, the orbit found (valid() when converged)
 };
 
 // Warm-start chains: the points form rows of `row` consecutive points, each row is cut
@@ -78,14 +73,13 @@ struct SweepRun {
 // to another study or is damaged, or cannot be written.
 SweepRun run_sweep(const Study& s, const std::vector<Params>& points, const SweepOptions& o);
 
-// {"study", "points": [{"parameters", "status", "message"?, "metrics"}], "summary"}.
+// The result grid of the points evaluated (grid.hpp): {"kite_version", "study", "points":
+// [{"parameters", "status", "message"?, "metrics"}], "summary"}.
 nlohmann::ordered_json grid_json(const Study& s, const std::vector<Params>& points, const SweepRun& run);
 // One row per point: index, each varying parameter, status, every metric, message.
 std::string grid_csv(const Study& s, const std::vector<Params>& points, const SweepRun& run);
 
 // The checkpoint path for an output file: OUTPUT.checkpoint.
 std::string checkpoint_path(const std::string& output);
-// The CSV path beside an output file: x.json -> x.csv, otherwise x + ".csv".
-std::string csv_path(const std::string& output);
 
 }  // namespace kite

@@ -1,0 +1,41 @@
+// The result grid, the one output format of a batch of designs: a sweep's points, and the
+// best design of each step of an optimisation (`kite optimize --grid`). JSON and CSV.
+//
+//   {"kite_version", "study", "points": [{"parameters", "status", "message"?, "metrics"}],
+//    "summary": {"points", "converged", "failed", "seconds"}}
+// CSV: index, each varying parameter, status, every metric (empty when absent), message.
+#pragma once
+
+#include "kite/batch.hpp"
+#include "kite/params.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace kite {
+
+// One point of a grid: its parameters and its result {"status", "message"?, "metrics"}.
+struct GridPoint {
+    std::size_t index = 0;  // the point's number in its study (the CSV's first column)
+    Params params;
+    nlohmann::ordered_json result;
+};
+
+// {"status", "message"? (when not empty), "metrics"}.
+nlohmann::ordered_json result_json(const PointResult& r);
+// True for the name of a status that is a valid result (converged, completed).
+bool is_success_name(const std::string& status);
+
+// The grid document; `total` is the number of points the study has, `seconds` its time.
+nlohmann::ordered_json grid_json(const nlohmann::ordered_json& study, const std::vector<GridPoint>& points,
+                                 std::size_t total, double seconds);
+// The same points as CSV, with a column for each of `varying`.
+std::string grid_csv(const std::vector<const ParamInfo*>& varying, const std::vector<GridPoint>& points);
+
+// The CSV path beside an output file: x.json -> x.csv, otherwise x + ".csv".
+std::string csv_path(const std::string& output);
+
+}  // namespace kite
