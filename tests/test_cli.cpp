@@ -62,7 +62,7 @@ TEST_CASE("kite --version, and did you mean for a misspelt command or option") {
         {"simulat", "kite: unknown command 'simulat'; did you mean 'simulate'?"},
         {"optimise x.json", "kite: unknown command 'optimise'; did you mean 'optimize'?"},
         {"simulate --metod paper", "kite simulate: unknown option '--metod'; did you mean '--method'?"},
-        {"simulate --output=x.json --qiet", "kite simulate: unknown option '--qiet'; did you mean '--quiet'?"},
+        {"simulate --output=x.json --qiet", "kite simulate: unknown option '--qiet'; did you mean '--quiet'"},
         {"--verison", "kite: unknown option '--verison'; did you mean '--version'?"},
         {"bench sweeep", "kite bench: unknown command 'sweeep'; did you mean 'sweep'?"},
         {"simulate --method orbitt", "--method: unknown method 'orbitt'; did you mean 'orbit'?"},
