@@ -49,6 +49,17 @@ TEST_CASE("kite simulate: the orbit method by default, the JSON on stdout withou
     CHECK(j["kite_version"] == "0.2.0");
 }
 
+TEST_CASE("kite bench: --quiet and --threads 0 as in every command; plain bench takes the orbit options") {
+    const auto d = scratch("bench");
+    const Run r = run_kite("bench --points 0 --reps 1 --threads 0 --quiet", d);
+    CHECK(r.status == 0);
+    CHECK(r.err.empty());
+    CHECK_THAT(r.out, Catch::Contains("kite bench orbit") && Catch::Contains("summary:"));
+    const Run typo = run_kite("bench --pionts 2", d);
+    CHECK(typo.status == 2);
+    CHECK_THAT(typo.err, Catch::Contains("kite bench: unknown option '--pionts'; did you mean '--points'?"));
+}
+
 TEST_CASE("kite --version, and did you mean for a misspelt command or option") {
     const auto d = scratch("version");
     const Run v = run_kite("--version", d);

@@ -287,6 +287,7 @@ TEST_CASE("A continuation warm-starts each step from the previous optimum and wr
         }
     }
     const auto grid = opt::grid_json(s, steps);
+    CHECK(grid.begin().key() == "kite_version");
     REQUIRE(grid["points"].size() == 3);
     CHECK(grid["summary"]["points"] == 3);
     CHECK(grid["summary"]["converged"] == 3);

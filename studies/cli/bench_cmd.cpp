@@ -359,6 +359,30 @@ Command add_bench_sweep(CLI::App& bench) {
 
 }  // namespace
 
+static void add_orbit_options(CLI::App& app, OrbitBenchOptions& o) {
+    app.add_option("--points", o.points, "Number of drawn design points (besides the baseline).")
+        ->check(CLI::Range(0, 1000))
+        ->capture_default_str();
+    app.add_option("--seed", o.seed, "Seed of the design-point draw.")->capture_default_str();
+    app.add_option("--reps", o.reps, "Runs per method and point; the fastest counts.")
+        ->check(CLI::Range(1, 100))
+        ->capture_default_str();
+    app.add_option("--reference-dt", o.reference_dt, "RK4 step of the reference, s.")
+        ->check(CLI::Range(1e-6, 0.01))
+        ->capture_default_str();
+    app.add_option("--reference-rtol", o.reference_rtol, "Orbit tolerance of the reference.")
+        ->check(CLI::Range(1e-14, 1e-6))
+        ->capture_default_str();
+    app.add_option("--set", o.sets,
+                     "Set a parameter on every point, NAME=VALUE (for example a solver setting such as "
+                     "ode_rtol=1e-7); the reference keeps its own integrator, dt and orbit tolerance.")
+        ->type_name("NAME=VALUE")
+        ->allow_extra_args(false)
+        ->take_all();
+    add_threads_option(app, o.threads, "for the reference computation only (timings use one thread)");
+    add_quiet_flag(app, o.quiet);
+}
+
 Command add_bench(CLI::App& parent) {
     CLI::App* bench = parent.add_subcommand(
         "bench", "Benchmarks that print timings and errors (not tests): 'kite bench orbit' (plain 'kite bench' runs it) "
@@ -371,27 +395,9 @@ Command add_bench(CLI::App& parent) {
         "Time the paper, converged and orbit methods on the baseline and on design points drawn from the "
         "paper's figures, with each one's Cp error against a fixed-step RK4 reference (dt = 1e-4 s, orbit "
         "agreed to 1e-12), the ratios between methods, and the baseline's evaluations per second cold and warm.");
-    orbit->add_option("--points", o->points, "Number of drawn design points (besides the baseline).")
-        ->check(CLI::Range(0, 1000))
-        ->capture_default_str();
-    orbit->add_option("--seed", o->seed, "Seed of the design-point draw.")->capture_default_str();
-    orbit->add_option("--reps", o->reps, "Runs per method and point; the fastest counts.")
-        ->check(CLI::Range(1, 100))
-        ->capture_default_str();
-    orbit->add_option("--reference-dt", o->reference_dt, "RK4 step of the reference, s.")
-        ->check(CLI::Range(1e-6, 0.01))
-        ->capture_default_str();
-    orbit->add_option("--reference-rtol", o->reference_rtol, "Orbit tolerance of the reference.")
-        ->check(CLI::Range(1e-14, 1e-6))
-        ->capture_default_str();
-    orbit->add_option("--set", o->sets,
-                      "Set a parameter on every point, NAME=VALUE (for example a solver setting such as "
-                      "ode_rtol=1e-7); the reference keeps its own integrator, dt and orbit tolerance.")
-        ->type_name("NAME=VALUE")
-        ->allow_extra_args(false)
-        ->take_all();
-    add_threads_option(*orbit, o->threads, "for the reference computation only (timings use one thread)");
-    add_quiet_flag(*orbit, o->quiet);
+    // On `bench` too, so that plain `kite bench --points 5` runs the orbit benchmark.
+    add_orbit_options(*orbit, *o);
+    add_orbit_options(*bench, *o);
 
     // The nested benchmarks: the one chosen runs; none chosen runs `orbit`.
     auto nested = std::make_shared<std::vector<Command>>();

@@ -85,68 +85,97 @@ Json header_json(const Study& s, std::size_t n) {
     return h;
 }
 
-// Reads a checkpoint into `results`; returns the byte length of its valid part (a final
-// line cut short by a kill is dropped) and the number of points it held.
-std::pair<std::size_t, std::size_t> read_checkpoint(const std::string& path, const Study& s,
-                                                    std::vector<Json>& results, std::vector<OrbitSeed>& seeds) {
-    std::ifstream in(path, std::ios::binary);
-    std::stringstream buf;
-    buf << in.rdbuf();
-    const std::string data = buf.str();
-    const std::string again = "; delete it to start the sweep over";
-    std::size_t pos = 0, valid = 0, count = 0, line_no = 0;
-    while (pos < data.size()) {
-        const std::size_t nl = data.find('\n', pos);
-        if (nl == std::string::npos) break;  // cut short by an interruption: drop it
-        const std::string line = data.substr(pos, nl - pos);
-        ++line_no;
-        Json j;
-        try {
-            j = Json::parse(line);
-        } catch (const nlohmann::json::parse_error&) {
-            throw InputError(path + ": line " + std::to_string(line_no) + " of the checkpoint is damaged" + again);
+// Reading a checkpoint back: its header must be this study's, written by this version;
+// each later line is one point's result, with its orbit seed when a successor needs it.
+class CheckpointReader {
+public:
+    CheckpointReader(const std::string& path, const Study& s, std::vector<Json>& results,
+                     std::vector<OrbitSeed>& seeds)
+        : path_(path), study_(s), results_(results), seeds_(seeds) {}
+
+    // Returns the byte length of the valid part (a final line cut short by a kill is
+    // dropped) and the number of points it held.
+    std::pair<std::size_t, std::size_t> read() {
+        std::ifstream in(path_, std::ios::binary);
+        std::stringstream buf;
+        buf << in.rdbuf();
+        const std::string data = buf.str();
+        std::size_t pos = 0, valid = 0;
+        while (pos < data.size()) {
+            const std::size_t nl = data.find('\n', pos);
+            if (nl == std::string::npos) break;  // cut short by an interruption: drop it
+            ++line_no_;
+            Json j = parse(data.substr(pos, nl - pos));
+            if (line_no_ == 1)
+                check_header(j);
+            else
+                take_point(std::move(j));
+            pos = nl + 1;
+            valid = pos;
         }
-        if (line_no == 1) {
-            if (!j.is_object() || j.value("checkpoint", "") != kCheckpointTag)
-                throw InputError(path + ": not a kitepower sweep checkpoint" + again);
-            if (j.value("version", 0) != kCheckpointVersion || j.value("kite_version", "") != kVersion ||
-                j.value("points", std::size_t{0}) != results.size() || j["study"] != s.json)
-                throw InputError(path + ": the checkpoint was written for a different study or version of " + s.source +
-                                 again);
-        } else {
-            if (!j.is_object() || !j.contains("index") || !j["index"].is_number_unsigned() ||
-                j["index"].get<std::size_t>() >= results.size() || !j.contains("status") || !j["status"].is_string() ||
-                !j.contains("metrics") || !j["metrics"].is_object())
-                throw InputError(path + ": line " + std::to_string(line_no) + " of the checkpoint is damaged" + again);
-            const auto i = j["index"].get<std::size_t>();
-            j.erase("index");
-            if (j.contains("seed")) {
-                const Json& a = j["seed"];
-                std::array<double, OrbitSeed::kSize> v{};
-                bool good = a.is_array() && a.size() == v.size();
-                for (std::size_t k = 0; good && k < v.size(); ++k) {
-                    good = a[k].is_number();
-                    if (good) v[k] = a[k].get<double>();
-                }
-                try {
-                    if (good) seeds[i] = OrbitSeed::from_array(v);
-                } catch (const std::invalid_argument&) {
-                    good = false;
-                }
-                if (!good)
-                    throw InputError(path + ": line " + std::to_string(line_no) + " of the checkpoint is damaged" +
-                                     again);
-                j.erase("seed");
-            }
-            if (results[i].is_null()) ++count;
-            results[i] = std::move(j);
-        }
-        pos = nl + 1;
-        valid = pos;
+        if (line_no_ == 0) valid = 0;  // not even a header: start the file again
+        return {valid, count_};
     }
-    if (line_no == 0) valid = 0;  // not even a header: start the file again
-    return {valid, count};
-}
+
+private:
+    static constexpr const char* kAgain = "; delete it to start the sweep over";
+
+    [[noreturn]] void damaged() const {
+        throw InputError(path_ + ": line " + std::to_string(line_no_) + " of the checkpoint is damaged" + kAgain);
+    }
+
+    Json parse(const std::string& line) const {
+        try {
+            return Json::parse(line);
+        } catch (const nlohmann::json::parse_error&) {
+            damaged();
+        }
+    }
+
+    void check_header(const Json& j) const {
+        if (!j.is_object() || j.value("checkpoint", "") != kCheckpointTag)
+            throw InputError(path_ + ": not a kitepower sweep checkpoint" + kAgain);
+        if (j.value("version", 0) != kCheckpointVersion || j.value("kite_version", "") != kVersion ||
+            j.value("points", std::size_t{0}) != results_.size() || j["study"] != study_.json)
+            throw InputError(path_ + ": the checkpoint was written for a different study or version of " +
+                             study_.source + kAgain);
+    }
+
+    OrbitSeed seed_of(const Json& a) const {
+        std::array<double, OrbitSeed::kSize> v{};
+        if (!a.is_array() || a.size() != v.size()) damaged();
+        for (std::size_t k = 0; k < v.size(); ++k) {
+            if (!a[k].is_number()) damaged();
+            v[k] = a[k].get<double>();
+        }
+        try {
+            return OrbitSeed::from_array(v);
+        } catch (const std::invalid_argument&) {
+            damaged();
+        }
+    }
+
+    void take_point(Json j) {
+        if (!j.is_object() || !j.contains("index") || !j["index"].is_number_unsigned() ||
+            j["index"].get<std::size_t>() >= results_.size() || !j.contains("status") || !j["status"].is_string() ||
+            !j.contains("metrics") || !j["metrics"].is_object())
+            damaged();
+        const auto i = j["index"].get<std::size_t>();
+        j.erase("index");
+        if (j.contains("seed")) {
+            seeds_[i] = seed_of(j["seed"]);
+            j.erase("seed");
+        }
+        if (results_[i].is_null()) ++count_;
+        results_[i] = std::move(j);
+    }
+
+    const std::string& path_;
+    const Study& study_;
+    std::vector<Json>& results_;
+    std::vector<OrbitSeed>& seeds_;
+    std::size_t line_no_ = 0, count_ = 0;
+};
 
 // The chains as [begin, end) ranges of point indices, in point order.
 std::vector<std::pair<std::size_t, std::size_t>> chain_ranges(std::size_t n, const Chains& c) {
@@ -189,6 +218,32 @@ void evaluate_all(const std::vector<Params>& points, Method method, int threads,
     });
 }
 
+namespace {
+
+// Opens the checkpoint (none without o.checkpoint): a new one gets its header; with
+// `resume` an existing one is read back into `run` and `seeds` and cut to its valid part.
+std::unique_ptr<CheckpointWriter> open_checkpoint(const Study& s, const SweepOptions& o, SweepRun& run,
+                                                  std::vector<OrbitSeed>& seeds) {
+    if (o.checkpoint.empty()) return nullptr;
+    const bool exists = ::access(o.checkpoint.c_str(), F_OK) == 0;
+    if (exists && !o.resume)
+        throw InputError(o.checkpoint + ": a checkpoint of an interrupted run is here; pass --resume to finish "
+                         "it, or delete it to start over");
+    std::size_t valid = 0;
+    if (exists) {
+        const auto [len, count] = CheckpointReader(o.checkpoint, s, run.results, seeds).read();
+        valid = len;
+        run.resumed = count;
+        if (::truncate(o.checkpoint.c_str(), static_cast<off_t>(valid)) != 0)
+            throw InputError(o.checkpoint + ": cannot write the checkpoint file (" + std::strerror(errno) + ")");
+    }
+    auto ckpt = std::make_unique<CheckpointWriter>(o.checkpoint);
+    if (valid == 0) ckpt->line(header_json(s, run.results.size()).dump());
+    return ckpt;
+}
+
+}  // namespace
+
 SweepRun run_sweep(const Study& s, const std::vector<Params>& points, const SweepOptions& o) {
     const auto t0 = std::chrono::steady_clock::now();
     SweepRun run;
@@ -196,23 +251,7 @@ SweepRun run_sweep(const Study& s, const std::vector<Params>& points, const Swee
 
     std::vector<OrbitSeed> seeds(points.size());  // of the points done in an earlier run
     Chains chains = Chains::of(s);
-    std::unique_ptr<CheckpointWriter> ckpt;
-    if (!o.checkpoint.empty()) {
-        const bool exists = ::access(o.checkpoint.c_str(), F_OK) == 0;
-        if (exists && !o.resume)
-            throw InputError(o.checkpoint + ": a checkpoint of an interrupted run is here; pass --resume to finish "
-                             "it, or delete it to start over");
-        std::size_t valid = 0;
-        if (exists) {
-            const auto [len, count] = read_checkpoint(o.checkpoint, s, run.results, seeds);
-            valid = len;
-            run.resumed = count;
-            if (::truncate(o.checkpoint.c_str(), static_cast<off_t>(valid)) != 0)
-                throw InputError(o.checkpoint + ": cannot write the checkpoint file (" + std::strerror(errno) + ")");
-        }
-        ckpt = std::make_unique<CheckpointWriter>(o.checkpoint);
-        if (valid == 0) ckpt->line(header_json(s, points.size()).dump());
-    }
+    const std::unique_ptr<CheckpointWriter> ckpt = open_checkpoint(s, o, run, seeds);
 
     chains.seed_of = [&seeds](std::size_t i) { return seeds[i]; };
     // Whether a later point of i's chain starts from i's orbit: then its seed goes into
