@@ -87,10 +87,11 @@ int run_optimize(const OptimizeOptions& o) {
     opt::RunOptions run;
     run.threads = o.threads;
     Progress progress("kite optimize " + o.study_file, o.quiet);
-    run.progress = [&](int n, std::optional<double> best) {
-        progress.show(std::to_string(n) + " evaluations, best " + study.objective + " " +
-                      (best ? fmt(*best) : std::string("(none feasible yet)")));
-    };
+    if (progress.enabled())
+        run.progress = [&](int n, std::optional<double> best) {
+            progress.show(std::to_string(n) + " evaluations, best " + study.objective + " " +
+                          (best ? fmt(*best) : std::string("(none feasible yet)")));
+        };
     const std::vector<opt::StepOutcome> steps = opt::run_continuation(study, run);
     progress.finish();
 

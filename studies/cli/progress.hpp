@@ -22,6 +22,9 @@ public:
     Progress(const Progress&) = delete;
     Progress& operator=(const Progress&) = delete;
 
+    // Whether the line is drawn at all (stderr a terminal, not --quiet).
+    bool enabled() const { return on_; }
+
     // Redraws "LABEL: TEXT"; at most five times a second unless `force`.
     void show(const std::string& text, bool force = false) {
         if (!on_) return;

@@ -4,10 +4,10 @@
 
 #include "kite/io.hpp"
 #include "kite/params.hpp"
+#include "kite/reader.hpp"
 #include "kite/simulate.hpp"
 #include "kite/version.hpp"
 
-#include <algorithm>
 #include <chrono>
 #include <iostream>
 #include <memory>
@@ -77,14 +77,9 @@ int run_simulate(const SimulateOptions& o) {
     const Params p = read_params(o);
     const auto method = parse_method(o.method);
     if (!method) {
-        std::vector<std::string_view> names;
-        const std::string list = method_list(" ");
-        for (std::size_t at = 0; at < list.size();) {
-            const std::size_t end = std::min(list.find(' ', at), list.size());
-            names.push_back(std::string_view(list).substr(at, end - at));
-            at = end + 1;
-        }
-        throw InputError("--method: " + unknown_name_message("method", o.method, close_matches(o.method, names),
+        const auto names = reader::method_names();
+        const std::vector<std::string_view> views(names.begin(), names.end());
+        throw InputError("--method: " + unknown_name_message("method", o.method, close_matches(o.method, views),
                                                              "allowed: " + method_list()));
     }
 

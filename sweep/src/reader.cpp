@@ -127,13 +127,16 @@ void apply_parameters(Params& p, const Json& j, const Where& w) {
     apply_json(p, nlohmann::json::parse(j.dump()), w.text());
 }
 
-Method method(const Json& obj, const Where& w) {
-    if (!obj.contains("method")) return Method::orbit;
+std::vector<std::string> method_names() {
     std::vector<std::string> names;
     std::istringstream list(method_list(" "));
     for (std::string m; list >> m;) names.push_back(m);
-    const std::string m = choice(obj.at("method"), w.at("method"), names, "method");
-    return *parse_method(m);
+    return names;
+}
+
+Method method(const Json& obj, const Where& w) {
+    if (!obj.contains("method")) return Method::orbit;
+    return *parse_method(choice(obj.at("method"), w.at("method"), method_names(), "method"));
 }
 
 }  // namespace kite::reader

@@ -68,6 +68,8 @@ const ParamInfo& parameter(const Json& j, const Where& w);
 double parameter_value(const Json& j, const Where& w, const ParamInfo& info);
 // Applies a parameter object {"NAME": number, ...} to `p` (not finalized).
 void apply_parameters(Params& p, const Json& j, const Where& w);
+// The names of the simulation methods, as parse_method() takes them.
+std::vector<std::string> method_names();
 // The simulation method named at `w`; Method::orbit when `obj` has no key "method".
 Method method(const Json& obj, const Where& w);
 
