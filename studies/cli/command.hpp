@@ -20,7 +20,8 @@ inline constexpr int kExitFailedRun = 3;  // the work ran, but a result is not v
 
 inline const char* kExitFooter = R"(Exit status: 0 success; 2 bad input (nothing is written); 3 a run without a valid
 result (simulate: the result's "status" says why) or no feasible design (optimize);
-1 internal error; 130 or 143 a sweep stopped by SIGINT or SIGTERM (finish it with --resume).)";
+1 internal error; 130 or 143 a sweep stopped by SIGINT or SIGTERM (finish it with --resume).
+File formats: docs/formats.md; methods and statuses: docs/methods.md.)";
 
 // A registered command: its subcommand and what runs when it was chosen. `run` may throw
 // kite::InputError (exit status 2); anything else escaping is an internal error.

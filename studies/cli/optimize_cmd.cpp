@@ -133,7 +133,7 @@ Command add_optimize(CLI::App& parent) {
     cmd->add_option("STUDY", o->study_file,
                     "Optimisation study file: {\"variables\", \"objective\", \"global\"? and/or \"local\"?, "
                     "\"constraints\"?, \"base\"?, \"method\"? (default orbit), \"starts\"?, \"seed\"?, "
-                    "\"continuation\"?, \"description\"?}.")
+                    "\"continuation\"?, \"description\"?} (docs/formats.md, Optimisation studies).")
         ->type_name("STUDY.json")
         ->required();
     add_threads_option(*cmd, o->threads, "for the local starts");

@@ -113,7 +113,7 @@ Command add_sweep(CLI::App& parent) {
         "sweep", "Evaluate every point of a sweep study in parallel and write its result grid (JSON and CSV).");
     app->add_option("STUDY", o->study_file,
                     "Sweep study file: {\"name\", \"axes\", \"method\"? (default orbit), \"base\"?, \"links\"?, "
-                    "\"warm_start\"?, \"description\"?}.")
+                    "\"warm_start\"?, \"description\"?} (docs/formats.md, Sweep studies).")
         ->type_name("STUDY.json")
         ->required();
     add_threads_option(*app, o->threads);
