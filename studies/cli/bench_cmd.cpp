@@ -13,6 +13,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -127,137 +128,177 @@ std::string fixed(double v, int digits) {
     return buf;
 }
 
-int run_orbit_bench(const OrbitBenchOptions& o) {
-    const std::vector<Point> points = bench_points(o.points, o.seed, o.sets);
-    const std::size_t n = points.size();
-    std::printf("kite bench orbit: the baseline and %d design points drawn with seed %llu from the ranges of the\n"
-                "paper's figures (V0 5-7 m/s, WLOAD 40-140 N, AK 15-35 m^2 with WK = 2.2 N/m^2 AK, WCTR 200-400 N,\n"
-                "alpha_L0 -8-0 deg, AR 3-6). Times are per converged evaluation on one thread, best of %d runs,\n"
-                "cold (no warm start) unless marked warm.\n\n",
-                o.points, static_cast<unsigned long long>(o.seed), o.reps);
-    std::fflush(stdout);
-
-    // The reference: fixed-step RK4 at reference_dt with located events, marched until
-    // the orbit agrees to reference_rtol. Computed in parallel (each point writes its own
-    // slot); it is not timed.
-    std::vector<Result> ref(n);
+// The reference of each point: fixed-step RK4 at reference_dt with located events,
+// marched until the orbit agrees to reference_rtol. Computed in parallel (each point
+// writes its own slot); it is not timed.
+std::vector<Result> references(const std::vector<Point>& points, const OrbitBenchOptions& o) {
+    std::vector<Result> ref(points.size());
     const auto t_ref = std::chrono::steady_clock::now();
-    for_each_slot(n, o.threads, [&](std::size_t i) {
+    for_each_slot(points.size(), o.threads, [&](std::size_t i) {
         Params p = points[i].p;
         p.integrator = static_cast<double>(IntegratorKind::rk4);
         p.dt = o.reference_dt;
         p.orbit_rtol = o.reference_rtol;
-        p.t_max = 5000.0;  // the references converge within about 800 s
+        p.t_max = 5000.0;   // the references converge within about 800 s
         p.max_steps = 1e9;  // the march to 1e-12 takes far more steps than an evaluation's default budget
         ref[i] = simulate(p, Method::converged);
     });
     std::printf("reference: rk4, dt = %g s, located events, marched until the orbit agrees to %g (%.0f s wall)\n\n",
                 o.reference_dt, o.reference_rtol, seconds_since(t_ref));
+    return ref;
+}
 
-    const Method methods[] = {Method::paper, Method::converged, Method::orbit};
-    constexpr int kMethods = 3;
-    std::vector<Timed> runs[kMethods];
-    for (int k = 0; k < kMethods; ++k) runs[k].resize(n);
-    // Point by point, the methods one after the other, so that a change in the shared
-    // machine's load falls on all three alike rather than on one method's whole pass.
-    for (std::size_t i = 0; i < n; ++i)
-        for (int k = 0; k < kMethods; ++k)
-            runs[k][i] = time_best(methods[k] == Method::converged ? std::min(o.reps, 2) : o.reps,
-                                   [&] { return simulate(points[i].p, methods[k]); });
+constexpr Method kBenchMethods[] = {Method::paper, Method::converged, Method::orbit};
+constexpr int kNumMethods = 3;
 
-    // Per point.
+// Each method's timed runs, point by point, the methods one after the other, so that a
+// change in the shared machine's load falls on all three alike rather than on one
+// method's whole pass.
+std::array<std::vector<Timed>, kNumMethods> time_methods(const std::vector<Point>& points, int reps) {
+    std::array<std::vector<Timed>, kNumMethods> runs;
+    for (auto& r : runs) r.resize(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i)
+        for (int k = 0; k < kNumMethods; ++k)
+            runs[k][i] = time_best(kBenchMethods[k] == Method::converged ? std::min(reps, 2) : reps,
+                                   [&] { return simulate(points[i].p, kBenchMethods[k]); });
+    return runs;
+}
+
+// Relative Cp error of r against the reference rr: NaN where the reference failed,
+// infinite where r did.
+double cp_error(const Result& r, const Result& rr) {
+    if (!is_success(rr.status)) return std::numeric_limits<double>::quiet_NaN();
+    if (!is_success(r.status)) return std::numeric_limits<double>::infinity();
+    const double c = *r.metrics.get("cp"), cr = *rr.metrics.get("cp");
+    return std::abs(c - cr) / std::abs(cr);
+}
+
+// What the per-method table summarises: errors where the reference converged, times and
+// right-hand sides of the successful runs, and failures.
+struct MethodStats {
+    std::vector<double> err, ms, rhs;
+    int failed = 0;
+};
+
+// The per-point table; returns the per-method figures and the number of references that
+// converged.
+int point_table(const std::vector<Point>& points, const std::vector<Result>& ref,
+                const std::array<std::vector<Timed>, kNumMethods>& runs, std::array<MethodStats, kNumMethods>& st) {
     std::printf("%-9s %-10s %11s | %-9s %9s | %-9s %9s | %-9s %9s %5s\n", "point", "ref status", "ref cp", "paper",
                 "ms", "converged", "ms", "orbit", "ms", "iter");
-    const auto err_of = [&](const Result& r, const Result& rr) {
-        if (!is_success(rr.status)) return std::numeric_limits<double>::quiet_NaN();
-        if (!is_success(r.status)) return std::numeric_limits<double>::infinity();
-        const double c = *r.metrics.get("cp"), cr = *rr.metrics.get("cp");
-        return std::abs(c - cr) / std::abs(cr);
-    };
-    std::vector<double> err[kMethods], ms[kMethods], rhs[kMethods];
-    int failed[kMethods] = {0, 0, 0}, ref_ok = 0;
-    for (std::size_t i = 0; i < n; ++i) {
+    int ref_ok = 0;
+    for (std::size_t i = 0; i < points.size(); ++i) {
         const bool ok = is_success(ref[i].status);
         ref_ok += ok;
         std::printf("%-9s %-10s %11s", points[i].name.c_str(), std::string(status_name(ref[i].status)).substr(0, 10).c_str(),
                     ok ? fixed(*ref[i].metrics.get("cp"), 7).c_str() : "-");
-        for (int k = 0; k < kMethods; ++k) {
+        for (int k = 0; k < kNumMethods; ++k) {
             const Timed& t = runs[k][i];
-            const double e = err_of(t.result, ref[i]);
+            const bool success = is_success(t.result.status);
+            const double e = cp_error(t.result, ref[i]);
             if (ok) {
-                err[k].push_back(e);
-                if (!is_success(t.result.status)) ++failed[k];
+                st[k].err.push_back(e);
+                st[k].failed += !success;
             }
-            if (is_success(t.result.status)) {
-                ms[k].push_back(1e3 * t.seconds);
-                rhs[k].push_back(t.result.metrics.get("rhs_evaluations").value_or(0.0));
+            if (success) {
+                st[k].ms.push_back(1e3 * t.seconds);
+                st[k].rhs.push_back(t.result.metrics.get("rhs_evaluations").value_or(0.0));
             }
-            const std::string cell = is_success(t.result.status) ? sci(e, 1) : std::string(status_name(t.result.status));
+            const std::string cell = success ? sci(e, 1) : std::string(status_name(t.result.status));
             std::printf(" | %-9s %9s", cell.substr(0, 9).c_str(), fixed(1e3 * t.seconds, 3).c_str());
         }
         const auto it = runs[2][i].result.metrics.get("orbit_iterations");
         std::printf(" %5s\n", it ? std::to_string(static_cast<int>(*it)).c_str() : "-");
     }
     std::printf("(cells: relative Cp error against the reference, or the status; ms per evaluation)\n\n");
+    return ref_ok;
+}
 
-    // Per method.
-    double med[kMethods], worst[kMethods], med_rhs[kMethods];
+// The per-method table and the ratios between methods; returns the median times (ms)
+// and the worst errors.
+struct Medians {
+    std::array<double, kNumMethods> ms{}, worst{};
+};
+Medians method_table(const std::array<MethodStats, kNumMethods>& st, int ref_ok, std::size_t n) {
+    Medians md;
+    std::array<double, kNumMethods> med_rhs{};
     std::printf("%-10s %12s %12s %14s %14s %9s %12s\n", "method", "median ms", "evals/s", "worst |dCp|/Cp",
                 "median |dCp|/Cp", "failures", "median rhs");
-    for (int k = 0; k < kMethods; ++k) {
-        med[k] = median(ms[k]);
-        med_rhs[k] = median(rhs[k]);
-        worst[k] = err[k].empty() ? std::numeric_limits<double>::quiet_NaN() : *std::max_element(err[k].begin(), err[k].end());
-        std::printf("%-10s %12s %12s %14s %14s %9d %12s\n", std::string(method_name(methods[k])).c_str(),
-                    fixed(med[k], 3).c_str(), fixed(1e3 / med[k], 1).c_str(), sci(worst[k]).c_str(),
-                    sci(median(err[k])).c_str(), failed[k], fixed(med_rhs[k], 0).c_str());
+    for (int k = 0; k < kNumMethods; ++k) {
+        md.ms[k] = median(st[k].ms);
+        med_rhs[k] = median(st[k].rhs);
+        md.worst[k] = st[k].err.empty() ? std::numeric_limits<double>::quiet_NaN()
+                                        : *std::max_element(st[k].err.begin(), st[k].err.end());
+        std::printf("%-10s %12s %12s %14s %14s %9d %12s\n", std::string(method_name(kBenchMethods[k])).c_str(),
+                    fixed(md.ms[k], 3).c_str(), fixed(1e3 / md.ms[k], 1).c_str(), sci(md.worst[k]).c_str(),
+                    sci(median(st[k].err)).c_str(), st[k].failed, fixed(med_rhs[k], 0).c_str());
     }
     std::printf("ratios of median time: paper/orbit %.1f, converged/orbit %.1f, converged/paper %.1f\n",
-                med[0] / med[2], med[1] / med[2], med[1] / med[0]);
+                md.ms[0] / md.ms[2], md.ms[1] / md.ms[2], md.ms[1] / md.ms[0]);
     // Right-hand sides per evaluation: the same on every machine. The ratios of time
     // follow them, less the adaptive step's own work (error estimate, step control,
-    // dense output, Newton's linear algebra): the orbit method spends 15 to 25 % more
-    // time per right-hand side than RK4.
+    // dense output, Newton's linear algebra).
     std::printf("ratios of median right-hand sides (rhs_evaluations, the same on any machine): paper/orbit %.1f, "
                 "converged/orbit %.1f\n",
                 med_rhs[0] / med_rhs[2], med_rhs[1] / med_rhs[2]);
     std::printf("(errors over the %d of %zu points whose reference converged; a failure counts as an infinite error)\n\n",
                 ref_ok, n);
+    return md;
+}
 
-    // The baseline's throughput, cold and warm. The warm start takes the seed of a
-    // neighbouring design, WLOAD 81 N instead of 80 N: one step of a load sweep.
-    const Params& base = points[0].p;
+// Orbit evaluations per second of `base` over at least 0.5 s and 10 runs, from `warm`
+// if given; the last run's result into `last`.
+double throughput(const Params& base, const OrbitSeed* warm, Result& last) {
+    int count = 0;
+    const auto t0 = std::chrono::steady_clock::now();
+    double s = 0.0;
+    do {
+        last = simulate(base, Method::orbit, nullptr, warm, nullptr);
+        ++count;
+        s = seconds_since(t0);
+    } while (s < 0.5 || count < 10);
+    return count / s;
+}
+
+// The baseline's throughput, cold and warm. The warm start takes the seed of a
+// neighbouring design, WLOAD 81 N instead of 80 N: one step of a load sweep. Returns
+// the two rates.
+std::array<double, 2> baseline_throughput(const Params& base, const Result& ref) {
     Params neighbour = base;
     set_user(neighbour, "WLOAD", 81.0, "bench");
     finalize(neighbour, "bench");
     OrbitSeed seed;
     (void)simulate(neighbour, Method::orbit, nullptr, nullptr, &seed);
-    const auto throughput = [&](const OrbitSeed* warm, Result& last) {
-        int count = 0;
-        const auto t0 = std::chrono::steady_clock::now();
-        double s = 0.0;
-        do {
-            last = simulate(base, Method::orbit, nullptr, warm, nullptr);
-            ++count;
-            s = seconds_since(t0);
-        } while (s < 0.5 || count < 10);
-        return count / s;
-    };
     Result cold_r, warm_r;
-    const double cold_rate = throughput(nullptr, cold_r);
-    const double warm_rate = throughput(seed.valid() ? &seed : nullptr, warm_r);
-    const double warm_err = err_of(warm_r, ref[0]);
+    const double cold_rate = throughput(base, nullptr, cold_r);
+    const double warm_rate = throughput(base, seed.valid() ? &seed : nullptr, warm_r);
     std::printf("baseline, orbit method, one thread, evaluations per second over 0.5 s:\n"
                 "  cold: %.0f evals/s (%.3f ms each, %.0f right-hand sides)\n"
                 "  warm, seeded from the orbit of WLOAD = 81 N: %.0f evals/s (%.3f ms each, %.0f right-hand sides), "
                 "|dCp|/Cp %s, %d Newton iterations\n\n",
                 cold_rate, 1e3 / cold_rate, cold_r.metrics.get("rhs_evaluations").value_or(-1), warm_rate,
-                1e3 / warm_rate, warm_r.metrics.get("rhs_evaluations").value_or(-1), sci(warm_err).c_str(),
+                1e3 / warm_rate, warm_r.metrics.get("rhs_evaluations").value_or(-1), sci(cp_error(warm_r, ref)).c_str(),
                 static_cast<int>(warm_r.metrics.get("orbit_iterations").value_or(-1)));
+    return {cold_rate, warm_rate};
+}
 
+int run_orbit_bench(const OrbitBenchOptions& o) {
+    const std::vector<Point> points = bench_points(o.points, o.seed, o.sets);
+    std::printf("kite bench orbit: the baseline and %d design points drawn with seed %llu from the ranges of the\n"
+                "paper's figures (V0 5-7 m/s, WLOAD 40-140 N, AK 15-35 m^2 with WK = 2.2 N/m^2 AK, WCTR 200-400 N,\n"
+                "alpha_L0 -8-0 deg, AR 3-6). Times are per converged evaluation on one thread, best of %d runs,\n"
+                "cold (no warm start) unless marked warm.\n\n",
+                o.points, static_cast<unsigned long long>(o.seed), o.reps);
+    std::fflush(stdout);
+    const std::vector<Result> ref = references(points, o);
+    const auto runs = time_methods(points, o.reps);
+    std::array<MethodStats, kNumMethods> st;
+    const int ref_ok = point_table(points, ref, runs, st);
+    const Medians md = method_table(st, ref_ok, points.size());
+    const auto rate = baseline_throughput(points[0].p, ref[0]);
     std::printf("summary: orbit is %.1fx faster than paper (median, cold), worst relative Cp error %s over %d points "
                 "(paper %s); baseline %.0f evals/s cold, %.0f warm\n",
-                med[0] / med[2], sci(worst[2]).c_str(), ref_ok, sci(worst[0]).c_str(), cold_rate, warm_rate);
+                md.ms[0] / md.ms[2], sci(md.worst[2]).c_str(), ref_ok, sci(md.worst[0]).c_str(), rate[0], rate[1]);
     return kExitOk;
 }
 
