@@ -226,6 +226,37 @@ struct RunOutput {
     std::exception_ptr error;
 };
 
+// The phase's stopping rules and bounds on `opt`, in the box normalised to [0, 1].
+void configure(nlopt::opt& opt, const Phase& ph, unsigned n) {
+    opt.set_lower_bounds(std::vector<double>(n, 0.0));
+    opt.set_upper_bounds(std::vector<double>(n, 1.0));
+    opt.set_maxeval(ph.max_evaluations);
+    opt.set_xtol_abs(ph.xtol);
+    opt.set_ftol_rel(ph.ftol_rel);
+    if (ph.ftol_abs > 0.0) opt.set_ftol_abs(ph.ftol_abs);
+    if (ph.stop_value) opt.set_stopval(*ph.stop_value);
+    if (ph.algorithm.starts_with("LN_")) opt.set_initial_step(ph.initial_step);
+}
+
+// NLopt's run from u, its exceptions turned into its result codes.
+nlopt::result run_nlopt(nlopt::opt& opt, std::vector<double>& u, std::uint64_t seed) {
+    double f = 0.0;
+    nlopt::srand(seed);  // NLopt's generator is thread-local: each run seeds its own
+    try {
+        return opt.optimize(u, f);
+    } catch (const nlopt::forced_stop&) {
+        return nlopt::FORCED_STOP;
+    } catch (const nlopt::roundoff_limited&) {
+        return nlopt::ROUNDOFF_LIMITED;
+    } catch (const std::invalid_argument&) {
+        return nlopt::INVALID_ARGS;
+    } catch (const std::bad_alloc&) {
+        return nlopt::OUT_OF_MEMORY;
+    } catch (const std::runtime_error&) {
+        return nlopt::FAILURE;
+    }
+}
+
 RunOutput run_phase(const Study& s, const Phase& ph, const std::string& name, int start, const std::vector<double>& x0,
                     std::uint64_t seed, const Evaluator& evaluate, Shared& shared) {
     const unsigned n = static_cast<unsigned>(s.variables.size());
@@ -240,47 +271,25 @@ RunOutput run_phase(const Study& s, const Phase& ph, const std::string& name, in
     run.opt = &opt;
     run.history.reserve(static_cast<std::size_t>(ph.max_evaluations));
 
-    std::vector<ConstraintData> cdata;
-    cdata.reserve(s.constraints.size());
-    opt.set_lower_bounds(std::vector<double>(n, 0.0));
-    opt.set_upper_bounds(std::vector<double>(n, 1.0));
+    configure(opt, ph, n);
     opt.set_max_objective(&Run::objective, &run);
+    std::vector<ConstraintData> cdata;  // outlives the run: NLopt holds pointers into it
+    cdata.reserve(s.constraints.size());
     if (ph.native_constraints)
         for (std::size_t i = 0; i < s.constraints.size(); ++i) {
             cdata.push_back({&run, i});
             opt.add_inequality_constraint(&ConstraintData::value, &cdata.back(), 0.0);
         }
-    opt.set_maxeval(ph.max_evaluations);
-    opt.set_xtol_abs(ph.xtol);
-    opt.set_ftol_rel(ph.ftol_rel);
-    if (ph.ftol_abs > 0.0) opt.set_ftol_abs(ph.ftol_abs);
-    if (ph.stop_value) opt.set_stopval(*ph.stop_value);
-    if (ph.algorithm.starts_with("LN_")) opt.set_initial_step(ph.initial_step);
+
+    std::vector<double> u = to_u(s, x0);
+    nlopt::result res = run_nlopt(opt, u, seed);
+    if (res == nlopt::FORCED_STOP && run.budget_exhausted && !run.error) res = nlopt::MAXEVAL_REACHED;
 
     RunOutput out;
     out.report.phase = name;
     out.report.start = start;
     out.report.algorithm = ph.algorithm;
     out.report.x0 = x0;
-
-    std::vector<double> u = to_u(s, x0);
-    double f = 0.0;
-    nlopt::result res = nlopt::FAILURE;
-    nlopt::srand(seed);  // NLopt's generator is thread-local: each run seeds its own
-    try {
-        res = opt.optimize(u, f);
-    } catch (const nlopt::forced_stop&) {
-        res = nlopt::FORCED_STOP;
-    } catch (const nlopt::roundoff_limited&) {
-        res = nlopt::ROUNDOFF_LIMITED;
-    } catch (const std::invalid_argument&) {
-        res = nlopt::INVALID_ARGS;
-    } catch (const std::bad_alloc&) {
-        res = nlopt::OUT_OF_MEMORY;
-    } catch (const std::runtime_error&) {
-        res = nlopt::FAILURE;
-    }
-    if (res == nlopt::FORCED_STOP && run.budget_exhausted && !run.error) res = nlopt::MAXEVAL_REACHED;
     out.error = run.error;
     if (!out.error && res == nlopt::INVALID_ARGS)
         out.error = std::make_exception_ptr(InputError(
@@ -321,6 +330,59 @@ Evaluation evaluate_point(const Study& s, const std::vector<double>& x, const Ev
     return evaluate_params(s, p, used, evaluate);
 }
 
+// The global phase's best points that succeeded, best first, each at least
+// kMinStartSeparation from the ones chosen before in the normalised box: where the local
+// starts begin, at most s.starts of them.
+std::vector<std::vector<double>> distinct_best(const Study& s, const std::vector<Evaluation>& history) {
+    std::vector<std::size_t> order(history.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::stable_sort(order.begin(), order.end(),
+                     [&](std::size_t a, std::size_t b) { return better(history[a], history[b]); });
+    std::vector<std::vector<double>> chosen;
+    for (const std::size_t i : order) {
+        if (static_cast<int>(chosen.size()) >= s.starts || !history[i].succeeded) break;
+        const std::vector<double> u = to_u(s, history[i].x);
+        const bool apart = std::all_of(chosen.begin(), chosen.end(), [&](const std::vector<double>& c) {
+            const std::vector<double> uc = to_u(s, c);
+            double d2 = 0.0;
+            for (std::size_t k = 0; k < u.size(); ++k) d2 += (u[k] - uc[k]) * (u[k] - uc[k]);
+            return d2 >= kMinStartSeparation * kMinStartSeparation;
+        });
+        if (apart) chosen.push_back(history[i].x);
+    }
+    return chosen;
+}
+
+// The local starts' points: the chosen ones first; for any left over, start 0 at the
+// study's start and the others at points drawn uniformly from the box with their own seeds.
+std::vector<std::vector<double>> local_starts(const Study& s, const std::vector<std::vector<double>>& chosen) {
+    std::vector<std::vector<double>> x0(static_cast<std::size_t>(s.starts));
+    for (int k = 0; k < s.starts; ++k) {
+        if (k < static_cast<int>(chosen.size())) {
+            x0[k] = chosen[k];
+        } else if (k == 0) {
+            x0[k] = start_x(s);
+        } else {
+            std::uint64_t state = derive_seed(s.seed, static_cast<std::uint64_t>(k) + 1);
+            for (const auto& v : s.variables) x0[k].push_back(v.lower + unit_uniform(state) * (v.upper - v.lower));
+        }
+    }
+    return x0;
+}
+
+// The best feasible evaluation of the history, and the NLopt result of the run that found
+// it (the last run's when none did).
+void pick_best(Outcome& out) {
+    for (std::size_t i = 0; i < out.history.size(); ++i)
+        if (out.history[i].feasible && (!out.best || *out.history[i].objective > *out.history[*out.best].objective))
+            out.best = i;
+    if (!out.phases.empty()) out.result = out.phases.back().result;
+    if (!out.best) return;
+    const auto& b = out.history[*out.best];
+    for (const auto& ph : out.phases)
+        if (ph.phase == b.phase && ph.start == b.start) out.result = ph.result;
+}
+
 Outcome optimize(const Study& s, const RunOptions& options) {
     const auto t0 = std::chrono::steady_clock::now();
     Shared shared;
@@ -328,56 +390,24 @@ Outcome optimize(const Study& s, const RunOptions& options) {
     const Evaluator& evaluate = options.evaluate;
 
     Outcome out;
-    {
-        std::vector<double> xb;
-        for (const auto& v : s.variables) xb.push_back(get_user(s.base, *v.info));
-        out.baseline = evaluate_params(s, s.base, xb, evaluate);
-        out.baseline.phase = "baseline";
-    }
+    std::vector<double> xb;
+    for (const auto& v : s.variables) xb.push_back(get_user(s.base, *v.info));
+    out.baseline = evaluate_params(s, s.base, xb, evaluate);
+    out.baseline.phase = "baseline";
 
-    // Where the local starts begin: after a global phase, at its best points that succeeded
-    // (best first, each at least kMinStartSeparation from the ones chosen before, in the
-    // normalised box); otherwise, and for any starts left over, start 0 at the study's start
-    // and the others at points drawn uniformly from the box with their own seeds.
     std::vector<std::vector<double>> chosen;
     if (s.global) {
         RunOutput g = run_phase(s, *s.global, "global", 0, start_x(s), derive_seed(s.seed, 0), evaluate, shared);
         if (g.error) std::rethrow_exception(g.error);
-        std::vector<std::size_t> order(g.history.size());
-        for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-        std::stable_sort(order.begin(), order.end(),
-                         [&](std::size_t a, std::size_t b) { return better(g.history[a], g.history[b]); });
-        for (const std::size_t i : order) {
-            if (static_cast<int>(chosen.size()) >= s.starts || !g.history[i].succeeded) break;
-            const std::vector<double> u = to_u(s, g.history[i].x);
-            const bool apart = std::all_of(chosen.begin(), chosen.end(), [&](const std::vector<double>& c) {
-                const std::vector<double> uc = to_u(s, c);
-                double d2 = 0.0;
-                for (std::size_t k = 0; k < u.size(); ++k) d2 += (u[k] - uc[k]) * (u[k] - uc[k]);
-                return d2 >= kMinStartSeparation * kMinStartSeparation;
-            });
-            if (apart) chosen.push_back(g.history[i].x);
-        }
+        chosen = distinct_best(s, g.history);
         out.history = std::move(g.history);
         out.phases.push_back(std::move(g.report));
     }
-
     if (s.local) {
-        const int starts = s.starts;
-        std::vector<std::vector<double>> x0(static_cast<std::size_t>(starts));
-        for (int k = 0; k < starts; ++k) {
-            if (k < static_cast<int>(chosen.size())) {
-                x0[k] = chosen[k];
-            } else if (k == 0) {
-                x0[k] = start_x(s);
-            } else {
-                std::uint64_t state = derive_seed(s.seed, static_cast<std::uint64_t>(k) + 1);
-                for (const auto& v : s.variables) x0[k].push_back(v.lower + unit_uniform(state) * (v.upper - v.lower));
-            }
-        }
+        const std::vector<std::vector<double>> x0 = local_starts(s, chosen);
         // Pre-sized results; each start writes only its own slot, so any thread count gives
         // the same outcome.
-        std::vector<RunOutput> runs(static_cast<std::size_t>(starts));
+        std::vector<RunOutput> runs(x0.size());
         for_each_slot(runs.size(), options.threads, [&](std::size_t k) {
             const int start = static_cast<int>(k);
             runs[k] = run_phase(s, *s.local, "local", start, x0[k], derive_seed(s.seed, static_cast<std::uint64_t>(k) + 1),
@@ -390,16 +420,7 @@ Outcome optimize(const Study& s, const RunOptions& options) {
             out.phases.push_back(std::move(r.report));
         }
     }
-
-    for (std::size_t i = 0; i < out.history.size(); ++i)
-        if (out.history[i].feasible && (!out.best || *out.history[i].objective > *out.history[*out.best].objective))
-            out.best = i;
-    if (!out.phases.empty()) out.result = out.phases.back().result;
-    if (out.best) {
-        const auto& b = out.history[*out.best];
-        for (const auto& ph : out.phases)
-            if (ph.phase == b.phase && ph.start == b.start) out.result = ph.result;
-    }
+    pick_best(out);
     out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return out;
 }
