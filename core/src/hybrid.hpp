@@ -285,6 +285,17 @@ public:
     // Whether an angle-of-attack shift is in progress.
     bool shifting(const Point& pt) const { return pt.mode.has_shift() && pt.t_ramp() < m_.p.tAOA; }
 
+    // The return map jumps where the flywheel comes to rest: a cycle from a flywheel that
+    // still turns at the minimum, however slowly, starts with the clutch free, and one
+    // from a flywheel at rest starts caught by the clutch (section_of reads 0 then). A
+    // cycle from z that ends at z1 caught at rest while z's flywheel turns is close to z
+    // only across that jump, not at an orbit: z moves to the flywheel at rest, and true.
+    static bool across_jump(Section& z, const Section& z1) {
+        if (!(z1[3] == 0.0 && z[3] > 0.0)) return false;
+        z[3] = 0.0;
+        return true;
+    }
+
     // ---- The linearisation (the orbit method's variational equations) --------------
 
     // The identity on the section coordinates at a point place() put there: omega = 0 is

@@ -355,17 +355,10 @@ private:
         return std::nullopt;
     }
 
-    // The map jumps where the flywheel comes to rest: a cycle from a flywheel that still
-    // turns at the minimum, however slowly, starts with the clutch free, and one from a
-    // flywheel at rest starts caught by the clutch (section_of reads 0 then). A cycle
-    // that ends caught at rest from a z whose flywheel turns is within the tolerance of z
-    // only across that jump, not at an orbit: the iteration goes on from the flywheel at
-    // rest. True when it does.
-    bool across_rest_jump() {
-        if (!(c_.z1[3] == 0.0 && z_[3] > 0.0)) return false;
-        z_[3] = 0.0;
-        return true;
-    }
+    // A cycle within the tolerance of its start only across a jump of the map is not at
+    // an orbit (Sys::across_jump): the iteration goes on from the far side. True when it
+    // does.
+    bool across_rest_jump() { return sys().across_jump(z_, c_.z1); }
 
     std::optional<Attempt> not_converging() {
         // No step at all: I - J is singular, a multiplier of exactly 1 (the flywheel that

@@ -99,7 +99,7 @@ int run_sweep_command(const SweepCliOptions& o) {
     std::string line = "kite sweep " + study.name + ": " + std::to_string(points.size()) + " points, " +
                        std::to_string(summary.at("converged").get<std::size_t>()) + " valid, " +
                        std::to_string(summary.at("failed").get<std::size_t>()) + " failed, in " +
-                       Progress::fixed(run.seconds, 1) + " s";
+                       Progress::fixed(run.seconds, run.seconds < 10.0 ? 2 : 1) + " s";
     if (run.resumed) line += " (" + std::to_string(run.resumed) + " resumed from the checkpoint)";
     summary_line(o.quiet, line + "; wrote " + output + " and " + csv);
     return kExitOk;
