@@ -111,15 +111,17 @@ public:
         double th, ph;
     };
     // The stage whose state is `x` itself.
-    Lookahead lookahead(const State& x) const { return {angles(m_, x[TH], x[PHI]), x[TH], x[PHI]}; }
+    [[gnu::always_inline]] Lookahead lookahead(const State& x) const {
+        return {angles(m_, x[TH], x[PHI]), x[TH], x[PHI]};
+    }
     // The next stage, whose state is p + ha k(cur) with `cur` the current stage's state.
-    Lookahead lookahead(const State& p, double ha, const State& cur) const {
+    [[gnu::always_inline]] Lookahead lookahead(const State& p, double ha, const State& cur) const {
         const double th = p[TH] + ha * cur[OM];
         const double ph = p[PHI] + ha * (cur[V2A] * m_.inv_Lt);
         return {angles(m_, th, ph), th, ph};
     }
     // The stage's state takes the two values computed ahead (equal to rounding).
-    static void adopt(const Lookahead& la, State& x) {
+    [[gnu::always_inline]] static void adopt(const Lookahead& la, State& x) {
         x[TH] = la.th;
         x[PHI] = la.ph;
     }
