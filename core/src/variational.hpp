@@ -91,8 +91,10 @@ public:
     }
 
 private:
-    [[gnu::always_inline]] Rate rate(const Sys& sys, double tau, const State& x, const Angles& g, const Aux& a,
-                                     const Rate& D, Partials* d_out = nullptr) const {
+    // Out of line: seven copies of the partials in each step would crowd the instruction
+    // cache (docs/performance.md).
+    [[gnu::noinline]] Rate rate(const Sys& sys, double tau, const State& x, const Angles& g, const Aux& a,
+                                const Rate& D, Partials* d_out = nullptr) const {
         return sys.sens_rhs(mode_, s_ + tau, ramp_, x, g, a, D, S.C, d_out);
     }
 
