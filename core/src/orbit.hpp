@@ -152,8 +152,8 @@ void sample_logged(const In& in, Cycle& c) {
     c.interior = true;
 }
 
-// Newton's step control (docs/methods.md, "The orbit method"; docs/performance.md has
-// the measurements behind each value). The trust region in the scaled norm: its first
+// Newton's step control (docs/methods.md, "The orbit method"; docs/performance.md, "Why
+// the orbit method's constants are what they are", has the measurements behind each). The trust region in the scaled norm: its first
 // radius, and its bounds.
 inline constexpr double kTrustFirst = 0.25;
 inline constexpr double kTrustMin = 0.05;
