@@ -103,17 +103,17 @@ check-python: deps
 	  exit 1; \
 	fi
 
-# The main job: the paper's baseline design, its periodic orbit by the default method (the
-# answer) and the paper's own procedure (for comparison), with the time trace of Figs.
-# 3-5; every paper study as a result grid (JSON and CSV); the figures and summary.md from
+# The main job: the paper's baseline design, its periodic orbit by the converged method (the
+# reference; its trace, at RK4's 2 ms steps, draws Figs. 3-5) and by the paper's own
+# procedure (for comparison); every paper study as a result grid (JSON and CSV); the figures and summary.md from
 # those files (docs/validation.md sets them beside the paper's values). Sweeps run with
 # --resume, so an interrupted `make reproduce` continues where it stopped.
 reproduce: check-python build
 	@mkdir -p $(RESULTS)
-	$(KITE) simulate studies/paper/baseline.json --trace $(RESULTS)/baseline_trace.csv \
-	  --output $(RESULTS)/baseline_converged.json > /dev/null
+	$(KITE) simulate studies/paper/baseline.json --method converged --trace $(RESULTS)/baseline_trace.csv \
+	  --output $(RESULTS)/baseline_converged.json --quiet
 	$(KITE) simulate studies/paper/baseline.json --method paper \
-	  --output $(RESULTS)/baseline_paper.json > /dev/null
+	  --output $(RESULTS)/baseline_paper.json --quiet
 	@for s in $(PAPER_STUDIES); do \
 	  echo "$(KITE) sweep $$s --output $(RESULTS)/$$(basename $$s)"; \
 	  $(KITE) sweep $$s --output $(RESULTS)/$$(basename $$s) --resume || exit $$?; \
