@@ -47,6 +47,13 @@ TEST_CASE("kite simulate: the orbit method by default, the JSON on stdout withou
     CHECK(j["method"] == "orbit");
     CHECK(j["status"] == "converged");
     CHECK(j["kite_version"] == "0.2.0");
+    // Counts print as integers, measurements as doubles.
+    for (const char* count : {"cycles", "orbit_iterations", "rhs_evaluations"}) {
+        INFO(count);
+        CHECK(j["metrics"][count].is_number_integer());
+    }
+    CHECK(j["metrics"]["cp"].is_number_float());
+    CHECK(j["metrics"]["orbit_residual"].is_number_float());
 }
 
 TEST_CASE("kite bench: --quiet and --threads 0 as in every command; plain bench takes the orbit options") {

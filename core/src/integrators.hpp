@@ -132,7 +132,6 @@ public:
     // simulated time bounds a run's work only when the steps are not tiny.
     long steps_taken = 0;
     const long max_steps;
-    long rhs_evaluations() const { return sys_.rhs_evaluations; }
 
     // The interior samples of the last step (StepRequest::interior): states on its dense
     // output and their auxiliary quantities, in the mode the step ran in. They catch a
@@ -427,7 +426,6 @@ public:
                 accept(h, x1, a1);
                 return 0;
             }
-            ++steps_;
             if constexpr (Payload::kActive) pl.accepted(h);
             adapt(h, en, clipped);
             const EventMask crossed = Base::crossings(active, g0, x1, a1);
@@ -442,8 +440,6 @@ public:
         NoPayload none;
         return step(t_stop, req, none);
     }
-
-    long steps() const { return steps_; }
 
 private:
     // Forget the controller's history after a discontinuity in the state or the mode.
@@ -594,7 +590,6 @@ private:
     // log2 of the last accepted step's error norm, at least log2(1e-4) (1e-4 as in DOPRI5).
     static constexpr double kLogErrFloor = -13.287712379549449;  // log2(1e-4)
     double log_err_old_ = kLogErrFloor;
-    long steps_ = 0;
     std::array<State, 7> k_;
     std::array<State, 5> r_;
 };
