@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <vector>
 
 using kite::deg;
 using kite::Mode;
@@ -176,10 +177,16 @@ TEST_CASE("The two-sum clock does not drift over many small steps") {
 TEST_CASE("The partial derivatives of the accelerations agree with central differences") {
     // The orbit solver's variational equations rest on these: domega/dt and dV2A/dt by
     // theta, omega, phi, V2A and alpha, idle and engaged, inside a shift, over states
-    // around the baseline's orbit.
+    // around the baseline's orbit; in the paper's atmosphere and in the other wind
+    // profiles and the standard atmosphere.
+    for (const auto& sets : std::vector<std::vector<const char*>>{
+             {}, {"wind_exponent=0.2"}, {"wind_profile=log", "z_rough=0.1"}, {"wind_profile=uniform"},
+             {"rho_model=isa", "site_altitude=1500"}}) {
     Params p;
+    for (const char* a : sets) kite::apply_assignment(p, a);
     kite::finalize(p);
     const Model m(p);
+    INFO("options: " << (sets.empty() ? "paper" : sets.front()));
     std::uint64_t seed = 12345;
     const auto uniform = [&seed] {  // a small LCG: the same states on every platform
         seed = seed * 6364136223846793005ULL + 1442695040888963407ULL;
@@ -230,4 +237,52 @@ TEST_CASE("The partial derivatives of the accelerations agree with central diffe
     }
     INFO("worst relative difference " << worst);
     CHECK(worst < 1e-6);  // central differences at h = 1e-6: about 1e-7 of their own error
+    }
+}
+
+TEST_CASE("The wind profiles give their formulas at three heights") {
+    const double heights[] = {3.0, 47.0, 350.0};
+    for (const double z : heights) {
+        INFO("z = " << z);
+        Params p;  // the paper's: V0 (z/z0)^(1/7), exactly as before
+        CHECK(Model(p).wind(z) == p.V0 * kite::fastmath::root7(z / p.z0));
+        CHECK(Model(p).wind(z) == Approx(p.V0 * std::pow(z / 10.0, 1.0 / 7.0)).epsilon(1e-15));
+        p.wind_exponent = 0.2;
+        CHECK(Model(p).wind(z) == Approx(6.0 * std::pow(z / 10.0, 0.2)).epsilon(1e-15));
+        CHECK(kite::wind_factor(p, z) == Approx(std::pow(z / 10.0, 0.2)).epsilon(1e-15));
+        kite::apply_assignment(p, "wind_profile=log");
+        kite::apply_assignment(p, "z_rough=0.1");
+        CHECK(Model(p).wind(z) == Approx(6.0 * std::log(z / 0.1) / std::log(10.0 / 0.1)).epsilon(1e-15));
+        kite::apply_assignment(p, "z0=50");
+        CHECK(kite::wind_factor(p, z) == Approx(std::log(z / 0.1) / std::log(50.0 / 0.1)).epsilon(1e-15));
+        kite::apply_assignment(p, "wind_profile=uniform");
+        CHECK(Model(p).wind(z) == 6.0);
+    }
+    Params p;
+    kite::apply_assignment(p, "wind_profile=log");
+    CHECK(Model(p).wind(p.z0) == Approx(p.V0).epsilon(1e-15));
+    CHECK(Model(p).wind(p.z_rough) == 0.0);  // calm at and below the roughness length
+    CHECK(Model(p).wind(-1.0) == 0.0);
+}
+
+TEST_CASE("The standard atmosphere's density and its slope") {
+    // ISO 2533 at geopotential altitude: 1.2250 kg/m^3 at sea level, 1.1117 at 1 km, 1.0065 at
+    // 2 km, 0.7361 at 5 km.
+    CHECK(kite::isa_density(0.0) == Approx(1.2250).epsilon(1e-12));
+    CHECK(kite::isa_density(1000.0) == Approx(1.1117).epsilon(1e-4));
+    CHECK(kite::isa_density(2000.0) == Approx(1.0065).epsilon(1e-4));
+    CHECK(kite::isa_density(5000.0) == Approx(0.7361).epsilon(1e-4));
+    for (const double h : {0.0, 800.0, 3000.0}) {
+        const double d = (std::log(kite::isa_density(h + 1.0)) - std::log(kite::isa_density(h - 1.0))) / 2.0;
+        CHECK(kite::isa_density_log_slope(h) == Approx(d).epsilon(1e-8));
+    }
+    Params p;
+    CHECK(kite::air_density(p, 300.0) == p.rho);
+    kite::apply_assignment(p, "rho_model=isa");
+    kite::apply_assignment(p, "site_altitude=700");
+    CHECK(kite::air_density(p, 300.0) == kite::isa_density(1000.0));
+    // The model's aerodynamic pressure follows the kite's altitude.
+    const Model m(p);
+    const kite::Angles g = kite::angles(m, 0.0, std::asin(300.0 / p.Lt));
+    CHECK(g.half_rho_A == Approx(0.5 * kite::isa_density(1000.0) * p.AK).epsilon(1e-14));
 }

@@ -53,6 +53,9 @@ const std::vector<std::vector<const char*>>& varied_points() {
         // A heavy load in light wind: the flywheel stops in every idle phase and the
         // clutch catches it at the arm minimum (the solver's second section mode).
         {"V0=5.3", "WLOAD=128"},
+        // Other atmospheres: a rough site's log law, and thinner air on high ground.
+        {"wind_profile=log", "z_rough=0.1"},
+        {"rho_model=isa", "site_altitude=1200", "V0=6.5"},
     };
     return points;
 }
@@ -715,7 +718,8 @@ TEST_CASE("The return map's Jacobian from its variational equations agrees with 
     // the baseline, and designs with other loads, winds, kites and shifts, at their orbits.
     for (const Params& design :
          {with({}), with({"WLOAD=120", "V0=5.4"}), with({"AK=18", "WK=39.6", "alpha_L0=-7", "AR=3.5"}),
-          with({"tAOA=0.4", "theta_asc=-15", "WCTR=380"})}) {
+          with({"tAOA=0.4", "theta_asc=-15", "WCTR=380"}),
+          with({"wind_profile=log", "z_rough=0.2", "rho_model=isa", "site_altitude=900"})}) {
         Params p = design;
         const auto z = orbit_state(p);
         // At the default tolerances the orbit method takes it from the same equations.

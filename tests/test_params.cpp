@@ -189,6 +189,8 @@ TEST_CASE("Integer parameters print as integers, the others as doubles") {
         INFO(info.name);
         if (info.kind == kite::Kind::integer)
             CHECK(j[std::string(info.name)].is_number_integer());
+        else if (info.kind == kite::Kind::choice)
+            CHECK(j[std::string(info.name)].is_string());
         else
             CHECK(j[std::string(info.name)].is_number_float());
     }
@@ -208,4 +210,46 @@ TEST_CASE("One wording for unknown names") {
                    kite::apply_assignment(p, "WLAOD=90");
                }),
                Catch::Contains("--set: unknown parameter 'WLAOD'; did you mean 'WLOAD'? ('kite params' lists them all)"));
+}
+
+TEST_CASE("Choice parameters take and give names, never indices") {
+    Params p;
+    CHECK(kite::to_json(p)["wind_profile"] == "power");
+    CHECK(kite::to_json(p)["rho_model"] == "constant");
+    kite::apply_assignment(p, "wind_profile=log");
+    CHECK(static_cast<kite::WindProfile>(p.wind_profile) == kite::WindProfile::log);
+    kite::apply_json(p, nlohmann::json::parse(R"({"wind_profile": "uniform", "rho_model": "isa"})"), "f.json");
+    CHECK(static_cast<kite::WindProfile>(p.wind_profile) == kite::WindProfile::uniform);
+    CHECK(static_cast<kite::DensityModel>(p.rho_model) == kite::DensityModel::standard_atmosphere);
+    CHECK(kite::to_json(p)["rho_model"] == "isa");
+    // Round trip: what to_json writes, apply_json reads back.
+    Params q;
+    kite::apply_json(q, kite::to_json(p), "round trip");
+    CHECK(q.wind_profile == p.wind_profile);
+    CHECK(q.rho_model == p.rho_model);
+
+    const auto msg = error_of([&] { kite::apply_assignment(p, "wind_profile=lgo"); });
+    CHECK_THAT(msg, Catch::Contains("wind_profile") && Catch::Contains("'lgo'") && Catch::Contains("did you mean 'log'") &&
+                        Catch::Contains("'power', 'log' or 'uniform'"));
+    CHECK_THAT(error_of([&] { kite::apply_json(p, nlohmann::json::parse(R"({"wind_profile": 1})"), "f.json"); }),
+               Catch::Contains("f.json") && Catch::Contains("wind_profile must be one of 'power', 'log' or 'uniform'"));
+    CHECK_THAT(error_of([&] { kite::apply_assignment(p, "rho_model=ISA"); }), Catch::Contains("did you mean 'isa'"));
+}
+
+TEST_CASE("The wind profile and density options are checked against each other") {
+    Params p;
+    kite::apply_assignment(p, "wind_profile=log");
+    kite::apply_assignment(p, "z_rough=10");
+    kite::apply_assignment(p, "z0=10");
+    CHECK_THAT(error_of([&] { kite::finalize(p); }), Catch::Contains("z0 = 10 m above the roughness length"));
+    kite::apply_assignment(p, "z0=12");
+    CHECK_NOTHROW(kite::finalize(p));
+
+    Params q;
+    kite::apply_assignment(q, "rho_model=isa");
+    kite::apply_assignment(q, "site_altitude=4000");
+    kite::apply_assignment(q, "Lt=7500");
+    CHECK_THAT(error_of([&] { kite::finalize(q); }), Catch::Contains("troposphere") && Catch::Contains("11500"));
+    CHECK_THROWS_AS(kite::apply_assignment(q, "z_rough=0"), kite::InputError);
+    CHECK_THROWS_AS(kite::apply_assignment(q, "wind_exponent=-0.1"), kite::InputError);
 }

@@ -28,7 +28,7 @@ kite::Params random_design(std::mt19937_64& rng) {
             v = info.min + u(rng) * (info.max - info.min);
         v = std::clamp(v, info.min, info.max);
         if (info.min_open && v <= info.min) v = info.min + 1e-3 * (info.max - info.min);
-        if (info.kind == kite::Kind::integer) v = std::round(v);
+        if (info.kind == kite::Kind::integer || info.kind == kite::Kind::choice) v = std::round(v);
         kite::set_user(p, info, v, "random design");
     }
     return p;

@@ -1,6 +1,7 @@
 #include "kite/params.hpp"
 
 #include "kite/io.hpp"
+#include "kite/wind.hpp"
 
 #include <algorithm>
 #include <array>
@@ -32,8 +33,13 @@ constexpr std::array kRegistry{
     // Tether, wind, air
     ParamInfo{"Lt", &Params::Lt, Kind::real, "m", 1, 1e4, false, "tether", "tether length (straight, rigid)"},
     ParamInfo{"V0", &Params::V0, Kind::real, "m/s", 0, 40, true, "wind", "wind speed at the reference height z0"},
-    ParamInfo{"z0", &Params::z0, Kind::real, "m", 0, 1000, true, "wind", "reference height of V0 (1/7 power law, Eq. 2)"},
-    ParamInfo{"rho", &Params::rho, Kind::real, "kg/m^3", 0, 10, true, "wind", "air density"},
+    ParamInfo{"z0", &Params::z0, Kind::real, "m", 0, 1000, true, "wind", "reference height of V0"},
+    ParamInfo{"wind_profile", &Params::wind_profile, Kind::choice, "-", 0, 2, false, "wind", "wind speed against height: power (V0 (z/z0)^wind_exponent, Eq. 2), log (V0 ln(z/z_rough)/ln(z0/z_rough)) or uniform (V0)"},
+    ParamInfo{"wind_exponent", &Params::wind_exponent, Kind::real, "-", 0, 1, false, "wind", "power-law exponent (1/7: Eq. 2)"},
+    ParamInfo{"z_rough", &Params::z_rough, Kind::real, "m", 0, 10, true, "wind", "roughness length of the log law (0.0002 sea, 0.03 open grass, 0.1 farmland, 1 suburbs)"},
+    ParamInfo{"rho", &Params::rho, Kind::real, "kg/m^3", 0, 10, true, "wind", "air density (rho_model constant)"},
+    ParamInfo{"rho_model", &Params::rho_model, Kind::choice, "-", 0, 1, false, "wind", "air density: constant (rho) or isa (the ISA standard atmosphere at the kite's altitude, site_altitude + height)"},
+    ParamInfo{"site_altitude", &Params::site_altitude, Kind::real, "m", -500, 5000, false, "wind", "ground elevation above sea level (rho_model isa)"},
     ParamInfo{"g", &Params::g, Kind::real, "m/s^2", 0, 100, true, "wind", "gravitational acceleration"},
     // Rocking arm
     ParamInfo{"RA", &Params::RA, Kind::real, "m", 0, 100, true, "arm", "arm half-length, pivot B to tether point A"},
@@ -78,6 +84,10 @@ constexpr std::array kRegistry{
     ParamInfo{"orbit_max_iter", &Params::orbit_max_iter, Kind::integer, "-", 1, 1000, false, "solver", "orbit method: Newton iterations before falling back to marching"},
     ParamInfo{"max_steps", &Params::max_steps, Kind::integer, "-", 1000, 1e9, false, "solver", "integration steps allowed per evaluation (bounds a stiff design's work); then not_converged"},
 };
+
+// The names of each choice parameter, in index order (the enums of params.hpp).
+constexpr std::array<std::string_view, 3> kWindProfiles{"power", "log", "uniform"};
+constexpr std::array<std::string_view, 2> kDensityModels{"constant", "isa"};
 
 std::string lower(std::string_view s) {
     std::string out(s);
@@ -171,7 +181,27 @@ std::string unknown_name_message(std::string_view kind, std::string_view name, c
     return msg;
 }
 
+std::span<const std::string_view> choices(const ParamInfo& info) {
+    if (info.member == &Params::wind_profile) return kWindProfiles;
+    if (info.member == &Params::rho_model) return kDensityModels;
+    return {};
+}
+
+double choice_index(const ParamInfo& info, std::string_view name, std::string_view source) {
+    const auto names = choices(info);
+    for (std::size_t i = 0; i < names.size(); ++i)
+        if (names[i] == name) return static_cast<double>(i);
+    std::vector<std::string> all(names.begin(), names.end());
+    throw InputError(std::string(source) + ": " + std::string(info.name) + " = '" + std::string(name) +
+                     "' is not allowed; " + unknown_name_message("choice", name, close_matches(name, names),
+                                                                 "one of " + quoted_alternatives(all)));
+}
+
 std::string range_text(const ParamInfo& info) {
+    if (info.kind == Kind::choice) {
+        const auto names = choices(info);
+        return quoted_alternatives(std::vector<std::string>(names.begin(), names.end()));
+    }
     const auto bound = [](double v) {
         std::ostringstream s;
         s << v;  // 6 significant digits: 1e+09, 100000, 0.05
@@ -194,7 +224,7 @@ void set_user(Params& p, const ParamInfo& info, double value, std::string_view s
     const bool below = info.min_open ? value <= info.min : value < info.min;
     if (below || value > info.max)
         throw InputError(where + " is out of range; allowed " + range_text(info) + " " + std::string(info.unit));
-    if (info.kind == Kind::integer && value != std::floor(value))
+    if ((info.kind == Kind::integer || info.kind == Kind::choice) && value != std::floor(value))
         throw InputError(where + " must be a whole number");
     p.*info.member = info.kind == Kind::angle ? value * deg : value;
     if (info.member == &Params::IAD) p.IAD_from_eq14 = false;
@@ -215,6 +245,10 @@ void apply_assignment(Params& p, std::string_view assignment) {
     const std::string value_text(assignment.substr(eq + 1));
     const ParamInfo* info = find_param(name);
     if (!info) unknown_name(name, "--set");
+    if (info->kind == Kind::choice) {
+        set_user(p, *info, choice_index(*info, value_text, "--set"), "--set");
+        return;
+    }
     // Whole text must be a number: "80N" or "" is an error, not 80 or 0.
     const char* first = value_text.data();
     const char* last = first + value_text.size();
@@ -233,6 +267,13 @@ void apply_json(Params& p, const nlohmann::json& j, std::string_view source) {
     for (const auto& [key, value] : j.items()) {
         const ParamInfo* info = find_param(key);
         if (!info) unknown_name(key, source);
+        if (info->kind == Kind::choice) {
+            if (!value.is_string())
+                throw InputError(std::string(source) + ": " + key + " must be one of " + range_text(*info) + ", got " +
+                                 value.type_name() + " " + value.dump());
+            set_user(p, *info, choice_index(*info, value.get<std::string>(), source), source);
+            continue;
+        }
         if (!value.is_number())
             throw InputError(std::string(source) + ": " + key + " must be a number in " + std::string(info->unit) +
                              ", got " + value.type_name() + " " + value.dump());
@@ -251,6 +292,13 @@ void finalize(Params& p, std::string_view source) {
     if (!(p.theta_asc < p.theta_dsc))
         throw InputError(src + ": theta_asc = " + format_number(p.theta_asc / deg) + " deg must be below theta_dsc = " +
                          format_number(p.theta_dsc / deg) + " deg (the shift to descent is triggered above the shift to ascent)");
+    if (static_cast<WindProfile>(p.wind_profile) == WindProfile::log && !(p.z0 > p.z_rough))
+        throw InputError(src + ": the log wind profile needs z0 = " + format_number(p.z0) +
+                         " m above the roughness length z_rough = " + format_number(p.z_rough) + " m");
+    if (static_cast<DensityModel>(p.rho_model) == DensityModel::standard_atmosphere &&
+        p.site_altitude + p.Lt > kTroposphereTop)
+        throw InputError(src + ": rho_model isa covers the troposphere only (up to " + format_number(kTroposphereTop) +
+                         " m); site_altitude + Lt = " + format_number(p.site_altitude + p.Lt) + " m is above it");
     const double n = gear_ratio(p);
     if (n * p.omega0 > p.omegaF0)
         throw InputError(src + ": initial state has gear G overrunning the flywheel (n*omega0 = " +
@@ -259,6 +307,12 @@ void finalize(Params& p, std::string_view source) {
 }
 
 nlohmann::ordered_json value_json(const ParamInfo& info, double value) {
+    if (info.kind == Kind::choice) {
+        const auto names = choices(info);
+        if (value >= 0.0 && value < static_cast<double>(names.size()) && value == std::floor(value))
+            return std::string(names[static_cast<std::size_t>(value)]);
+        return value;
+    }
     // The registry bounds every integer parameter well inside int64's exact range.
     if (info.kind == Kind::integer && std::isfinite(value) && value == std::floor(value) && std::abs(value) < 9.0e15)
         return static_cast<std::int64_t>(value);

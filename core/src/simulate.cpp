@@ -170,8 +170,11 @@ Result cycle_result(Status status, const Model& m, const Sums& s, const Recorder
     const double period = s.T / s.cycles;
     const double engaged = s.eng / s.cycles;
     out.set("power_W", P);
-    out.set("cp", P / (0.5 * p.rho * V_mean * V_mean * V_mean * p.AK));            // Eq. 30
-    out.set("load_normalized", p.WLOAD / (0.5 * p.rho * V_mean * V_mean * p.AK));  // Eq. 31
+    // The density of Eqs. 30-31: rho, or with the standard atmosphere its density at the
+    // kite's height at the mean tether angle.
+    const double rho = air_density(p, p.Lt * std::sin(s.phi / s.T));
+    out.set("cp", P / (0.5 * rho * V_mean * V_mean * V_mean * p.AK));            // Eq. 30
+    out.set("load_normalized", p.WLOAD / (0.5 * rho * V_mean * V_mean * p.AK));  // Eq. 31
     out.set("wind_mean_mps", V_mean);
     out.set("period_s", period);
     out.set("engaged_s", engaged);

@@ -3,6 +3,7 @@
 
 #include "kite/params.hpp"
 
+#include <algorithm>
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -20,11 +21,15 @@ int run_params(bool as_json) {
             nlohmann::ordered_json e;
             e["name"] = info.name;
             e["unit"] = info.unit;
-            e["default"] = get_user(defaults, info);
+            e["default"] = value_json(info, get_user(defaults, info));
             e["min"] = info.min;
             e["max"] = info.max;
             e["min_exclusive"] = info.min_open;
             e["integer"] = info.kind == Kind::integer;
+            if (info.kind == Kind::choice) {
+                const auto names = choices(info);
+                e["choices"] = std::vector<std::string>(names.begin(), names.end());
+            }
             e["group"] = info.group;
             e["description"] = info.description;
             list.push_back(e);
@@ -32,6 +37,13 @@ int run_params(bool as_json) {
         std::cout << list.dump(2) << '\n';
         return kExitOk;
     }
+    // Each column as wide as its longest entry, plus two spaces.
+    std::size_t name_w = 0, range_w = 0;
+    for (const auto& info : registry()) {
+        name_w = std::max(name_w, info.name.size());
+        range_w = std::max(range_w, range_text(info).size());
+    }
+    const int name_col = static_cast<int>(name_w + 2), range_col = static_cast<int>(range_w + 2);
     std::string_view group;
     std::cout << std::left;
     for (const auto& info : registry()) {
@@ -40,11 +52,15 @@ int run_params(bool as_json) {
             std::cout << (group == "kite" ? "" : "\n") << "[" << group << "]\n";
         }
         std::ostringstream def;
-        def << std::setprecision(6) << get_user(defaults, info);
-        std::cout << "  " << std::setw(13) << info.name << std::setw(9) << info.unit << std::setw(11) << def.str()
-                  << std::setw(16) << range_text(info) << info.description << '\n';
+        if (info.kind == Kind::choice)
+            def << value_json(info, get_user(defaults, info)).get<std::string>();
+        else
+            def << std::setprecision(6) << get_user(defaults, info);
+        std::cout << "  " << std::setw(name_col) << info.name << std::setw(9) << info.unit << std::setw(11) << def.str()
+                  << std::setw(range_col) << range_text(info) << info.description << '\n';
     }
-    std::cout << "\nColumns: name, unit, default, valid range, description. Angles are in degrees.\n";
+    std::cout << "\nColumns: name, unit, default, valid range (or the names allowed), description. Angles are in "
+                 "degrees.\n";
     return kExitOk;
 }
 

@@ -54,7 +54,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         double v = choose < 0.85 ? d * (0.5 + where) : info.min + where * (info.max - info.min);
         v = std::clamp(v, info.min, info.max);
         if (info.min_open && v <= info.min) v = info.min + 1e-3 * (info.max - info.min);
-        if (info.kind == kite::Kind::integer) v = std::round(v);
+        if (info.kind == kite::Kind::integer || info.kind == kite::Kind::choice) v = std::round(v);
         kite::set_user(p, info, v, "fuzz");
     }
     p.max_steps = 5e4;

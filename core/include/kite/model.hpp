@@ -3,8 +3,9 @@
 // mode: the hybrid system does (core/src/hybrid.hpp: events, mode changes, resets).
 #pragma once
 
-#include "kite/params.hpp"
 #include "kite/fastmath.hpp"
+#include "kite/params.hpp"
+#include "kite/wind.hpp"
 
 #include <Eigen/Core>
 
@@ -84,9 +85,11 @@ struct Model {
     double load_torque; // WLOAD RF
     double weight_moment; // (RD/2) WDB - (RA/2) WBA - WCTR RCTR, times cos(theta) in Eq. 10
     double spring;      // K RC^2: spring moment per radian, x = RC (theta - theta_K0)
-    double half_rho_A;  // 0.5 rho AK
+    double half_rho_A;  // 0.5 rho AK (rho_model constant)
+    WindShape wind_shape;  // V(z) / V0 (wind.hpp)
+    bool standard_atmosphere;  // rho_model isa: the density follows the kite's altitude
     // Reciprocals, so that the right-hand side multiplies instead of dividing.
-    double inv_mK, inv_Lt, inv_z0, inv_tAOA;
+    double inv_mK, inv_Lt, inv_tAOA;
     double idle_flywheel_decel;  // WLOAD RF / IF, Eq. 16
 
     explicit Model(const Params& params)
@@ -102,9 +105,10 @@ struct Model {
           weight_moment(0.5 * params.RD * params.WDB - 0.5 * params.RA * params.WBA - params.WCTR * params.RCTR),
           spring(params.K * params.RC * params.RC),
           half_rho_A(0.5 * params.rho * params.AK),
+          wind_shape(params),
+          standard_atmosphere(static_cast<DensityModel>(params.rho_model) == DensityModel::standard_atmosphere),
           inv_mK(1.0 / mK),
           inv_Lt(1.0 / params.Lt),
-          inv_z0(1.0 / params.z0),
           inv_tAOA(params.tAOA > 0.0 ? 1.0 / params.tAOA : 0.0),  // tAOA = 0: a step, never interpolated
           idle_flywheel_decel(load_torque / params.IF) {}
 
@@ -116,10 +120,12 @@ struct Model {
         return m.ramp_from + (m.ramp_to - m.ramp_from) * (s * inv_tAOA);
     }
 
-    // Wind at height z (Eq. 2), zero at and below the ground.
-    // (z/z0)^(1/7) by fastmath::root7 (within 4e-16 of it, relative; about half the
-    // latency of exp(log(z/z0)/7)); the right-hand side evaluates it at every stage.
-    double wind(double z) const { return z > 0.0 ? p.V0 * fastmath::root7(z * inv_z0) : 0.0; }
+    // Wind at height z (Eq. 2 with the paper's profile), zero at and below the ground.
+    double wind(double z) const { return p.V0 * wind_shape(z); }
+    // 0.5 rho AK at height z: the constant's, or the standard atmosphere's.
+    double half_rho_A_at(double z) const {
+        return standard_atmosphere ? 0.5 * isa_density(p.site_altitude + z) * p.AK : half_rho_A;
+    }
 };
 
 // What the right-hand side computes on the way, for events, metrics and traces.
@@ -148,6 +154,7 @@ struct Aux {
 struct Angles {
     double s_th, c_th, s_ph, c_ph;
     double V;  // wind at the kite (Eq. 2), m/s
+    double half_rho_A;  // 0.5 rho AK with the density at the kite's height
 };
 [[gnu::always_inline]] inline Angles angles(const Model& m, double th, double ph) {
     // sin and cos of phi - theta from those of phi and theta: two sincos calls, not three
@@ -156,7 +163,9 @@ struct Angles {
     Angles g;
     fastmath::sincos(th, g.s_th, g.c_th);
     fastmath::sincos(ph, g.s_ph, g.c_ph);
-    g.V = m.wind(m.p.Lt * g.s_ph);
+    const double z = m.p.Lt * g.s_ph;
+    g.V = m.wind(z);
+    g.half_rho_A = m.half_rho_A_at(z);
     return g;
 }
 
@@ -193,7 +202,7 @@ struct Angles {
     a.alpha_eff = a.alpha - a.gamma;
     a.CL = m.cl_slope * (a.alpha_eff - p.alpha_L0);
     a.CD = p.CD0 + a.CL * a.CL * m.k_induced;
-    const double q = m.half_rho_A * a.VR * a.VR;
+    const double q = g.half_rho_A * a.VR * a.VR;
     a.FLK = q * a.CL;
     a.FDK = q * a.CD;
 
@@ -269,13 +278,13 @@ enum PartialIndex : int { D_TH = 0, D_OM, D_PHI, D_V2A, D_ALPHA };
     const double inv_VR = a.VR > 0.0 ? 1.0 / a.VR : 0.0;
     const double c_g = a.VR > 0.0 ? wx * inv_VR : 1.0, s_g = wz * inv_VR;
     const double s_pg = s_ph * c_g + c_ph * s_g, c_pg = c_ph * c_g - s_ph * s_g;
-    const double q = m.half_rho_A * (a.VR * a.VR);
+    const double q = g.half_rho_A * (a.VR * a.VR);
     const double P = -a.FDK * s_pg + a.FLK * c_pg, Q = a.FDK * c_pg + a.FLK * s_pg;
     // d gamma = (wx dVKz - VKz dwx) / VR^2, dq = rho AK (wx dwx + VKz dVKz),
     // dCL = cl_slope (dalpha - dgamma), dCD = 2 CL k dCL, d(phi + gamma) = dphi + dgamma.
     const double inv_VR2 = inv_VR * inv_VR;
     const double gam_wx = -wz * inv_VR2, gam_wz = wx * inv_VR2;
-    const double rho_A = 2.0 * m.half_rho_A;
+    const double rho_A = 2.0 * g.half_rho_A;
     const double dCD_dCL = 2.0 * a.CL * m.k_induced;
     const double Pq = rho_A * (a.CL * c_pg - a.CD * s_pg), PL = m.cl_slope * q * (c_pg - dCD_dCL * s_pg);
     const double Qq = rho_A * (a.CD * c_pg + a.CL * s_pg), QL = m.cl_slope * q * (s_pg + dCD_dCL * c_pg);
@@ -284,13 +293,19 @@ enum PartialIndex : int { D_TH = 0, D_OM, D_PHI, D_V2A, D_ALPHA };
     const double Q_wx = Qq * wx - (QL - P) * gam_wx, Q_wz = Qq * wz - (QL - P) * gam_wz;
     // The relative wind by each state: wx = V - VKx (V by phi alone), VKz.
     const double RA = p.RA;
-    const double dV_dph = a.V > 0.0 ? a.V * c_ph / (7.0 * s_ph) : 0.0;
+    // dV/dphi = V (d ln V / d ln z) cot(phi), z = Lt sin(phi).
+    const double dV_dph = !(a.V > 0.0)                ? 0.0
+                          : m.wind_shape.paper_law() ? a.V * c_ph / (7.0 * s_ph)
+                                                      : a.V * m.wind_shape.log_slope(m.p.Lt * s_ph) * c_ph / s_ph;
     const double wx_th = RA * om * c_th, wx_om = RA * s_th, wx_ph = dV_dph + v2a * c_ph, wx_v = s_ph;
     const double wz_th = -RA * om * s_th, wz_om = RA * c_th, wz_ph = -v2a * s_ph, wz_v = c_ph;
     Partials d;
     d.dv2a[D_TH] = (P_wx * wx_th + P_wz * wz_th) * m.inv_mK;
     d.dv2a[D_OM] = (P_wx * wx_om + P_wz * wz_om) * m.inv_mK;
-    d.dv2a[D_PHI] = (P_wx * wx_ph + P_wz * wz_ph - Q + p.WK * s_ph) * m.inv_mK;
+    // With the standard atmosphere the density, and so P and Q, also change with phi
+    // through the kite's altitude: d ln(rho) / d phi = (d ln(rho) / dz) Lt cos(phi).
+    const double rho_ph = m.standard_atmosphere ? isa_density_log_slope(p.site_altitude + p.Lt * s_ph) * p.Lt * c_ph : 0.0;
+    d.dv2a[D_PHI] = (P_wx * wx_ph + P_wz * wz_ph - Q + p.WK * s_ph + P * rho_ph) * m.inv_mK;
     d.dv2a[D_V2A] = (P_wx * wx_v + P_wz * wz_v) * m.inv_mK;
     d.dv2a[D_ALPHA] = PL * m.inv_mK;
     // M = Ft RA sin(phi - theta) - K RC^2 (theta - theta_K0) + weight_moment cos(theta),
@@ -299,7 +314,7 @@ enum PartialIndex : int { D_TH = 0, D_OM, D_PHI, D_V2A, D_ALPHA };
     const double arm = RA * s_pt * inv_I, Ft_arm = a.Ft * RA * c_pt * inv_I;
     d.dom[D_TH] = (Q_wx * wx_th + Q_wz * wz_th) * arm - Ft_arm - (m.spring + m.weight_moment * s_th) * inv_I;
     d.dom[D_OM] = (Q_wx * wx_om + Q_wz * wz_om) * arm;
-    d.dom[D_PHI] = (Q_wx * wx_ph + Q_wz * wz_ph + P - p.WK * c_ph) * arm + Ft_arm;
+    d.dom[D_PHI] = (Q_wx * wx_ph + Q_wz * wz_ph + P - p.WK * c_ph + Q * rho_ph) * arm + Ft_arm;
     d.dom[D_V2A] = (Q_wx * wx_v + Q_wz * wz_v + 2.0 * m.mK * v2a * m.inv_Lt) * arm;
     d.dom[D_ALPHA] = QL * arm;
     return d;

@@ -35,7 +35,12 @@ struct Params {
     double Lt = 375.0;              // tether length, m
     double V0 = 6.0;                // reference wind speed at z0, m/s
     double z0 = 10.0;               // reference height, m
-    double rho = 1.21;              // air density, kg/m^3
+    double rho = 1.21;              // air density, kg/m^3 (rho_model constant)
+    double wind_profile = 0;        // WindProfile: 0 power law (Eq. 2), 1 logarithmic, 2 uniform
+    double wind_exponent = 1.0 / 7.0;  // power law: V = V0 (z/z0)^wind_exponent
+    double z_rough = 0.03;          // logarithmic law: roughness length, m
+    double rho_model = 0;           // DensityModel: 0 constant rho, 1 standard atmosphere at the kite
+    double site_altitude = 0.0;     // standard atmosphere: ground elevation above sea level, m
     double g = 9.81;                // gravity, m/s^2
     // Rocking arm (Eqs. 10, 14)
     double RA = 2.5;                // pivot B to tether point A, m
@@ -89,7 +94,11 @@ double iad_eq14(const Params& p);
 // Gear ratio n = omegaF/omega when engaged (Eqs. 12-13): (RC/RG)(RG2/RFG).
 double gear_ratio(const Params& p);
 
-enum class Kind { real, angle, integer };
+// A choice parameter (Kind::choice) holds the index of one of its names (`choices`); JSON and
+// --set take and give the name ("wind_profile": "log"), never the index.
+enum class Kind { real, angle, integer, choice };
+enum class WindProfile { power = 0, log = 1, uniform = 2 };
+enum class DensityModel { constant = 0, standard_atmosphere = 1 };
 
 struct ParamInfo {
     std::string_view name;
@@ -124,8 +133,13 @@ std::string unknown_name_message(std::string_view kind, std::string_view name, c
                                  std::string_view allowed = {});
 // "'A'", "'A' or 'B'", "'A', 'B' or 'C'".
 std::string quoted_alternatives(const std::vector<std::string>& names);
-// "(0, 1000]" style text of a parameter's range.
+// "(0, 1000]" style text of a parameter's range; a choice parameter's names.
 std::string range_text(const ParamInfo& info);
+// A choice parameter's names in index order; empty for any other kind.
+std::span<const std::string_view> choices(const ParamInfo& info);
+// The index of `name` among a choice parameter's names; an InputError naming `source`,
+// the parameter and the allowed names (with close matches) when it is not one of them.
+double choice_index(const ParamInfo& info, std::string_view name, std::string_view source);
 
 // The value in interface units (degrees for angles).
 double get_user(const Params& p, const ParamInfo& info);
@@ -148,7 +162,8 @@ void apply_file(Params& p, const std::string& path);
 void finalize(Params& p, std::string_view source = "parameters");
 
 // A parameter's value (interface units) as JSON: an integer parameter (Kind::integer)
-// holding a whole value prints as an integer (15, not 15.0); anything else as a double.
+// holding a whole value prints as an integer (15, not 15.0); a choice parameter as its
+// name; anything else as a double.
 nlohmann::ordered_json value_json(const ParamInfo& info, double value);
 
 // Every parameter by name, interface units, registry order (integers as integers).
