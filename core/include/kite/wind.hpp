@@ -53,14 +53,9 @@ public:
     }
 
     double operator()(double z) const {
-        if (!(z > 0.0)) return 0.0;
-        switch (shape_) {
-        case Shape::power7: return fastmath::root7(z * inv_z0_);
-        case Shape::power: return std::pow(z * inv_z0_, exponent_);
-        case Shape::log: return z > z_rough_ ? std::log(z / z_rough_) * inv_log_ratio_ : 0.0;
-        case Shape::uniform: return 1.0;
-        }
-        return 0.0;
+        if (shape_ == Shape::power7) [[likely]]
+            return z > 0.0 ? fastmath::root7(z * inv_z0_) : 0.0;
+        return other(z);
     }
 
     // d ln V / d ln z where the wind V at height z is positive (and 0 where it is not):
@@ -80,6 +75,18 @@ public:
 
 private:
     enum class Shape { power7, power, log, uniform };
+
+    [[gnu::noinline]] double other(double z) const {
+        if (!(z > 0.0)) return 0.0;
+        switch (shape_) {
+        case Shape::power7: return fastmath::root7(z * inv_z0_);
+        case Shape::power: return std::pow(z * inv_z0_, exponent_);
+        case Shape::log: return z > z_rough_ ? std::log(z / z_rough_) * inv_log_ratio_ : 0.0;
+        case Shape::uniform: return 1.0;
+        }
+        return 0.0;
+    }
+
     Shape shape_ = Shape::power7;
     double inv_z0_, exponent_, z_rough_, inv_log_ratio_;
 };
