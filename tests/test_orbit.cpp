@@ -359,6 +359,69 @@ TEST_CASE("Extremes of the reported cycle are sampled inside the adaptive steps"
     }
 }
 
+TEST_CASE("Extremes are located between the samples: the orbit method's agree with tight references") {
+    // Each reported extreme is found on the steps' interpolant (Recorder::locate), so what
+    // is left is the trajectory's own error: on the varied points and design_v6's optimum
+    // (whose minimum tension is the constraint it presses on), the orbit method at its
+    // default tolerances against itself at ode_rtol = 1e-11, to 1e-3 N and 1e-5 deg. On the
+    // heavy load in light wind (V0 = 5.3 m/s, WLOAD = 128 N) the trajectory itself is
+    // 1.3e-5 deg off in alpha_eff_min at ode_rtol = 1e-6 (-6.6527453 deg; -6.6527577 at
+    // 1e-7, -6.6527586 at 1e-8 and below): that design is checked at ode_rtol = 1e-7
+    // (docs/validation.md, "Located extremes").
+    std::vector<std::vector<const char*>> designs = varied_points();
+    const std::vector<const char*> v6{"WLOAD=116.51126453079686", "WCTR=251.0185267685577",
+                                      "alpha_asc=42.086457290793064", "alpha_dsc=-51.4813790595804",
+                                      "theta_asc=-6.667081948087926", "theta_dsc=1.0932756261234968",
+                                      "tAOA=0.7135456635344539"};
+    designs.push_back(v6);
+    const struct {
+        const char* name;
+        double tolerance;
+    } extremes[] = {{"tension_max_N", 1e-3},     {"tension_min_N", 1e-3},     {"arm_angle_max_deg", 1e-5},
+                    {"arm_angle_min_deg", 1e-5}, {"alpha_eff_max_deg", 1e-5}, {"alpha_eff_min_deg", 1e-5}};
+    double worst_N = 0.0, worst_deg = 0.0;
+    for (const auto& sets : designs) {
+        INFO(label(sets));
+        Params p = from(sets);
+        if (label(sets) == "V0=5.3 WLOAD=128") p.ode_rtol = p.ode_atol = 1e-7;
+        Params tight = p;
+        tight.ode_rtol = tight.ode_atol = 1e-11;
+        tight.orbit_rtol = 1e-12;
+        const Result orbit = kite::simulate(p, Method::orbit);
+        const Result ref = kite::simulate(tight, Method::orbit);
+        REQUIRE(orbit.status == Status::converged);
+        REQUIRE(ref.status == Status::converged);
+        for (const auto& e : extremes) {
+            const double d = std::abs(metric(orbit, e.name) - metric(ref, e.name));
+            INFO(e.name << ": " << metric(orbit, e.name) << " against " << metric(ref, e.name));
+            CHECK(d <= e.tolerance);
+            (e.tolerance < 1e-4 ? worst_deg : worst_N) = std::max(e.tolerance < 1e-4 ? worst_deg : worst_N, d);
+        }
+    }
+    WARN("largest differences: " << worst_N << " N, " << worst_deg << " deg");
+
+    // design_v6's minimum tension, which its samples put at 0.170 N: the march with RK4
+    // at dt = 0.5 ms, started on the orbit and its extremes located on the RK4 steps,
+    // sees what the orbit method sees.
+    Params fine = from(v6);
+    fine.dt = 5e-4;
+    kite::OrbitSeed seed;
+    Params tight = from(v6);
+    tight.ode_rtol = tight.ode_atol = 1e-11;
+    tight.orbit_rtol = 1e-12;
+    REQUIRE(kite::simulate(tight, Method::orbit, nullptr, nullptr, &seed).status == Status::converged);
+    const Result march = kite::simulate(fine, Method::converged, nullptr, &seed, nullptr);
+    const Result orbit = kite::simulate(from(v6), Method::orbit);
+    REQUIRE(march.status == Status::converged);
+    CHECK(metric(march, "tension_min_N") == Approx(metric(orbit, "tension_min_N")).margin(1e-3));
+    CHECK(metric(march, "tension_max_N") == Approx(metric(orbit, "tension_max_N")).margin(1e-3));
+    CHECK(metric(orbit, "tension_min_N") < 0.1425);
+    for (const char* name : {"arm_angle_max_deg", "arm_angle_min_deg", "alpha_eff_max_deg", "alpha_eff_min_deg"}) {
+        INFO(name << ": march " << metric(march, name) << ", orbit " << metric(orbit, name));
+        CHECK(metric(march, name) == Approx(metric(orbit, name)).margin(1e-5));
+    }
+}
+
 TEST_CASE("The reported cycle's extremes from its logged steps are those of the cycle sampled as it runs") {
     // Without a trace the orbit method samples the reported cycle afterwards, from the log
     // of its steps; with a trace it runs that cycle again, sampling inside each step as it

@@ -1,7 +1,7 @@
 // What every method does with a trajectory: step to the next arm minimum with the
 // checks of the valid range, record a cycle's extremes and trace, sum its integrals,
 // account for the simulated time, and turn a cycle into a result (docs/methods.md,
-// "Metrics and how extremes are sampled"). Private to core.
+// "Metrics and how extremes are located"). Private to core.
 #pragma once
 
 #include "kite/simulate.hpp"
@@ -9,6 +9,7 @@
 #include "integrators.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -58,25 +59,41 @@ struct Budget {
     Budget next_attempt(const In& in) const { return Budget{0.0, 0.0, total(in)}; }
 };
 
-// Extremes and trace rows of a reported cycle.
+// Extremes and trace rows of a reported cycle. The extremes are first those of the
+// samples (each step's end and, with the adaptive integrator, three points inside it);
+// then locate() finds each one on the steps' own interpolant between the samples around
+// it (docs/methods.md, "Metrics and how extremes are located").
 struct Recorder {
-    const Model* m;
-    std::vector<TraceRow>* trace;
+    const Model* m = nullptr;
+    std::vector<TraceRow>* trace = nullptr;
+    Recorder() = default;
+    Recorder(const Model* model, std::vector<TraceRow>* rows) : m(model), trace(rows) {}
     double Ft_max = -kInf, Ft_min = kInf, th_max = -kInf, th_min = kInf;
     double ld_max = -kInf, ld_min = kInf, ae_max = -kInf, ae_min = kInf, VK_max = 0.0, VR_max = 0.0;
 
+    // The quantities whose extremes are reported, at a sample.
+    enum Quantity : int { Q_FT = 0, Q_TH, Q_LD, Q_AE, Q_VK, Q_VR, kQuantities };
+    using Values = std::array<double, kQuantities>;
+    static Values quantities(const State& x, const Aux& a) {
+        return {a.Ft, x[TH], a.CL / a.CD, a.alpha_eff, std::hypot(a.V1, a.V2), a.VR};
+    }
+    // Every sample's quantities in order, kept for locate() (while `keep`).
+    bool keep = false;
+    std::vector<Values> samples;
+
     void extremes(const State& x, const Aux& a) {
-        const double ld = a.CL / a.CD;
-        Ft_max = std::max(Ft_max, a.Ft);
-        Ft_min = std::min(Ft_min, a.Ft);
-        th_max = std::max(th_max, x[TH]);
-        th_min = std::min(th_min, x[TH]);
-        ld_max = std::max(ld_max, ld);
-        ld_min = std::min(ld_min, ld);
-        ae_max = std::max(ae_max, a.alpha_eff);
-        ae_min = std::min(ae_min, a.alpha_eff);
-        VK_max = std::max(VK_max, std::hypot(a.V1, a.V2));
-        VR_max = std::max(VR_max, a.VR);
+        const Values q = quantities(x, a);
+        if (keep) samples.push_back(q);
+        Ft_max = std::max(Ft_max, q[Q_FT]);
+        Ft_min = std::min(Ft_min, q[Q_FT]);
+        th_max = std::max(th_max, q[Q_TH]);
+        th_min = std::min(th_min, q[Q_TH]);
+        ld_max = std::max(ld_max, q[Q_LD]);
+        ld_min = std::min(ld_min, q[Q_LD]);
+        ae_max = std::max(ae_max, q[Q_AE]);
+        ae_min = std::min(ae_min, q[Q_AE]);
+        VK_max = std::max(VK_max, q[Q_VK]);
+        VR_max = std::max(VR_max, q[Q_VR]);
     }
 
     // The point after a step: its extremes, with those of the step's interior samples
@@ -89,7 +106,137 @@ struct Recorder {
         if (trace) trace->push_back(row(in));
     }
     TraceRow row(const Point& pt) const;
+
+    // Locates each extreme of the kept samples on the steps of `log`, the steps those
+    // samples were taken on (each step's interior samples, then its end; one sample of
+    // the cycle's start before them, or none), and then forgets the samples.
+    template <class In>
+    void locate(const In& in, const StepLog& log);
 };
+
+// The largest value of g on [a, b] near x, given its values at a, x and b (x inside,
+// g(x) at least g(a) and g(b)): Brent's method (parabolic steps, golden sections when
+// they fail) on -g, to `tol` in the argument. The first step is the parabola's vertex
+// through the three points given.
+template <class G>
+double maximise(G&& g, double a, double ga, double x, double gx, double b, double gb, double tol) {
+    constexpr double kGolden = 0.3819660112501051;  // (3 - sqrt(5)) / 2
+    double best = std::max({ga, gx, gb});
+    double w = a, v = b, fx = -gx, fw = -ga, fv = -gb;
+    double d = 0.0, e = b - a;  // e: the step before last, large so the parabola is tried first
+    for (int iter = 0; iter < 40; ++iter) {
+        const double xm = 0.5 * (a + b), tol2 = 2.0 * tol;
+        if (std::abs(x - xm) <= tol2 - 0.5 * (b - a)) break;
+        bool golden = true;
+        if (std::abs(e) > tol) {
+            double r = (x - w) * (fx - fv), q = (x - v) * (fx - fw), pp = (x - v) * q - (x - w) * r;
+            q = 2.0 * (q - r);
+            if (q > 0.0) pp = -pp;
+            q = std::abs(q);
+            if (std::abs(pp) < std::abs(0.5 * q * e) && pp > q * (a - x) && pp < q * (b - x)) {
+                e = d;
+                d = pp / q;
+                const double u = x + d;
+                if (u - a < tol2 || b - u < tol2) d = xm >= x ? tol : -tol;
+                golden = false;
+            }
+        }
+        if (golden) {
+            e = (x >= xm ? a : b) - x;
+            d = kGolden * e;
+        }
+        const double u = std::abs(d) >= tol ? x + d : x + (d > 0.0 ? tol : -tol);
+        const double fu = -g(u);
+        best = std::max(best, -fu);
+        if (fu <= fx) {
+            (u >= x ? a : b) = x;
+            v = w, fv = fw, w = x, fw = fx, x = u, fx = fu;
+        } else {
+            (u < x ? a : b) = u;
+            if (fu <= fw || w == x) {
+                v = w, fv = fw, w = u, fw = fu;
+            } else if (fu <= fv || v == x || v == w) {
+                v = u, fv = fu;
+            }
+        }
+    }
+    return best;
+}
+
+template <class In>
+void Recorder::locate(const In& in, const StepLog& log) {
+    constexpr int kInside = StepRequest::kMaxInterior;
+    std::size_t expected = 0;
+    for (const LoggedStep& st : log) expected += (st.h > 0.0 ? kInside : 0) + 1;
+    const std::vector<Values> q = std::move(samples);
+    samples.clear();
+    if (q.size() != expected && q.size() != expected + 1) return;  // not this log's samples: keep the sampled ones
+    // Where each sample is: its step and the time into it.
+    struct Where {
+        std::size_t step;
+        double tau;
+    };
+    std::vector<Where> at;
+    at.reserve(q.size());
+    if (q.size() == expected + 1) at.push_back({0, 0.0});
+    for (std::size_t k = 0; k < log.size(); ++k) {
+        const LoggedStep& st = log[k];
+        if (st.h > 0.0)
+            for (int j = 0; j < kInside; ++j) at.push_back({k, st.h_end * (j + 1) / (kInside + 1)});
+        at.push_back({k, st.taken()});
+    }
+    // Each extreme, as the largest of sign * quantity.
+    struct Target {
+        Quantity qty;
+        double sign;
+        double* value;
+    };
+    const Target targets[] = {{Q_FT, 1.0, &Ft_max}, {Q_FT, -1.0, &Ft_min}, {Q_TH, 1.0, &th_max},
+                              {Q_TH, -1.0, &th_min}, {Q_LD, 1.0, &ld_max}, {Q_LD, -1.0, &ld_min},
+                              {Q_AE, 1.0, &ae_max}, {Q_AE, -1.0, &ae_min}, {Q_VK, 1.0, &VK_max},
+                              {Q_VR, 1.0, &VR_max}};
+    const std::size_t n = q.size();
+    State xc;
+    for (const Target& t : targets) {
+        const auto v = [&](std::size_t i) { return t.sign * q[i][t.qty]; };
+        const auto value_at = [&](std::size_t k, double tau) {
+            return t.sign * quantities(xc, in.state_in(log[k], tau, xc))[t.qty];
+        };
+        double best = t.sign * *t.value;
+        for (std::size_t i = 0; i < n; ++i) {
+            const double vi = v(i);
+            const double dl = i > 0 ? vi - v(i - 1) : 0.0, dr = i + 1 < n ? vi - v(i + 1) : 0.0;
+            // A sample at least as high as its neighbours, and not on a plateau.
+            if (dl < 0.0 || dr < 0.0 || (dl == 0.0 && dr == 0.0)) continue;
+            // A smooth peak between neighbours rises above the middle sample by at most an
+            // eighth of the two drops to them (a parabola's vertex): only a sample within
+            // four times that of the best value so far can hold the extreme.
+            if (vi + 0.25 * (dl + dr) < best) continue;
+            // The bracket from the sample before to the one after, in time u from sample
+            // i: before it in i's step, after it in i's step or (i ending its step) in the
+            // next one. At the cycle's ends the bracket stops at the end sample.
+            const Where mid = at[i];
+            const bool ends_step = mid.tau == log[mid.step].taken();
+            const double u_lo = i > 0 ? (at[i - 1].step == mid.step ? at[i - 1].tau : 0.0) - mid.tau : 0.0;
+            const double u_hi = i + 1 < n ? (ends_step ? at[i + 1].tau : at[i + 1].tau - mid.tau) : 0.0;
+            if (!(u_hi - u_lo > 0.0)) continue;
+            const auto g = [&](double u) {
+                if (u <= 0.0 || !ends_step) return value_at(mid.step, mid.tau + u);
+                return value_at(mid.step + 1, u);
+            };
+            const double tol = 1e-4 * (u_hi - u_lo);
+            if (u_lo < 0.0 && u_hi > 0.0) {
+                best = std::max(best, maximise(g, u_lo, v(i - 1), 0.0, vi, u_hi, v(i + 1), tol));
+            } else {
+                // One side only (the cycle's first or last sample): its midpoint starts it.
+                const double um = 0.5 * (u_lo + u_hi);
+                best = std::max(best, maximise(g, u_lo, u_lo < 0.0 ? v(i - 1) : vi, um, g(um), u_hi,
+                                               u_hi > 0.0 ? v(i + 1) : vi, tol));
+            }
+        }
+        *t.value = t.sign * best;
+    }
+}
 
 inline TraceRow Recorder::row(const Point& pt) const {
     const Params& p = m->p;
@@ -287,14 +434,20 @@ Result cycle_result(Status status, const Model& m, const Sums& s, const Recorder
 Result failure_result(const Failure& f, double simulated, const OrbitFigures& orbit = {});
 
 // Runs one whole cycle from the arm minimum `in` sits at, reporting it: its extremes
-// sampled inside every step, its trace if `rec` has one, its integrals into `sums`.
+// sampled inside every step and then located (Recorder::locate), its trace if `rec` has one, its integrals into `sums`.
 template <class In>
 std::optional<Failure> report_cycle(In& in, double t_limit, Recorder& rec, Sums& sums) {
     const Clock t0 = in.clock;
+    StepLog log;
     Leg leg;
     leg.step.interior = StepRequest::kMaxInterior;
+    leg.step.log = &log;
     leg.rec = &rec;
+    rec.keep = true;
+    rec.samples.clear();
     if (auto bad = to_next_minimum(in, t_limit, leg)) return bad;
+    rec.locate(in, log);
+    rec.keep = false;
     sums.add(in.clock.since(t0), in.x);
     reset_integrals(in.x);
     return std::nullopt;

@@ -92,15 +92,20 @@ struct DP5 {
 // A step recorded while a log is asked for, so that a cycle found afterwards to be the
 // one reported can be sampled inside its steps then (replay_samples) instead of being
 // run again: the step's dense output, the part of it taken (up to an event), the ramp
-// time at its start and the mode it ran in, and the state and Aux after it. RK4 records
-// no dense output (h = 0): it takes no interior samples.
+// time at its start and the mode it ran in, and the state and Aux after it. RK4 has no
+// dense output (h = 0: it takes no interior samples); it records the state and rate at
+// its start (r[0], r[1]) and the step's length (rk4_h) instead, and the state inside the
+// step is an RK4 step of the shorter length from there, as its events are located.
 struct LoggedStep {
     LoggedStep() {}  // not zeroed first: the stepper fills every field it reads
     std::array<State, 5> r;
     double h, h_end, s;
+    double rk4_h = 0.0;
     Mode mode;
     State x;
     Aux a;
+    // The length of the step taken (up to an event, if one ended it).
+    double taken() const { return rk4_h > 0.0 ? rk4_h : h_end; }
 };
 using StepLog = std::vector<LoggedStep>;
 
@@ -157,6 +162,24 @@ public:
                 }
             on_sample(st.x, st.a);
         }
+    }
+
+    // The state `tau` into a logged step (0 <= tau <= st.taken()) and its Aux: on the
+    // Dormand-Prince step's dense output, or an RK4 step of length tau from its start.
+    Aux state_in(const LoggedStep& st, double tau, State& xc) const {
+        State fc;
+        if (st.rk4_h > 0.0) {
+            const State& x0 = st.r[0];
+            const State& f0 = st.r[1];
+            State k2, k3, k4;
+            sys_.rhs(st.mode, st.s + 0.5 * tau, State(x0 + (0.5 * tau) * f0), k2);
+            sys_.rhs(st.mode, st.s + 0.5 * tau, State(x0 + (0.5 * tau) * k2), k3);
+            sys_.rhs(st.mode, st.s + tau, State(x0 + tau * k3), k4);
+            xc = x0 + (tau / 6.0) * (f0 + 2.0 * (k2 + k3) + k4);
+        } else {
+            DP5::dense_at(st.r, tau, st.h, xc);
+        }
+        return sys_.rhs(st.mode, st.s + tau, xc, fc);
     }
 
     // The system's initial state, or its section point z; the clock restarts at zero.
@@ -303,6 +326,11 @@ public:
     // if an event occurs inside, the step ends exactly there. Returns the events fired.
     EventMask step(double t_stop, const StepRequest& req = {}, NoPayload& = no_payload_) {
         const double h = sys_.clip_to_stop(*this, std::min(sys_.model().p.dt, t_stop - this->t()));
+        // What a log records of the step's start (LoggedStep).
+        const State x0 = req.log ? x : State(), f0 = req.log ? f : State();
+        const Mode md0 = mode;
+        const double s0 = this->t_ramp();
+        const Clock c0 = clock;
         typename Base::Values g0{};
         const EventMask active = Base::active_events(g0);
         State x1, f1;
@@ -324,7 +352,13 @@ public:
                 },
                 [&](double t, State& xc) { rk4(t, xc); });
         }
-        if (req.log) Base::record(*req.log, nullptr, 0.0, 0.0, 0.0, mode);
+        if (req.log) {
+            Base::record(*req.log, nullptr, 0.0, 0.0, s0, md0);
+            LoggedStep& st = req.log->back();
+            st.r[0] = x0;
+            st.r[1] = f0;
+            st.rk4_h = clock.since(c0);
+        }
         return fired;
     }
 

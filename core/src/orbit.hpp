@@ -101,7 +101,9 @@ std::optional<Failure> return_map(const Model& m, In& in, Budget& budget, const 
     c.sums = Sums{};
     c.rec = Recorder{&m, c.rec.trace};
     c.interior = ask.sampling == Sampling::inside;
-    c.logged = ask.sampling == Sampling::logged;
+    // A cycle sampled inside is logged too: its extremes are located on its steps.
+    c.logged = ask.sampling == Sampling::logged || c.interior;
+    c.rec.keep = c.logged;
     // Only a cycle with interior samples is ever reported (a logged one is sampled
     // afterwards, any other run again), so only such a cycle, or one that writes a
     // trace, records its extremes as it runs; a logged one records its start now and
@@ -327,6 +329,7 @@ private:
             else if (auto bad = return_map(m_, in_, budget_, z_, c_, {Sampling::inside}))
                 return Attempt::done(failure_result(*bad, budget_.total(in_)));
         }
+        c_.rec.locate(in_, c_.log);
         if (out_) *out_ = make_seed(z_, c_.sums.T, &J_);
         return Attempt::done(cycle_result(Status::converged, m_, c_.sums, c_.rec, budget_.total(in_), figures()),
                              iterations_);

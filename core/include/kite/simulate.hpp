@@ -1,5 +1,5 @@
 // One evaluation of a design: integrate the model with located events and report the
-// cycle metrics (docs/methods.md, "Metrics and how extremes are sampled") with an honest
+// cycle metrics (docs/methods.md, "Metrics and how extremes are located") with an honest
 // status.
 #pragma once
 
