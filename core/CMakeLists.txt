@@ -3,6 +3,7 @@
 add_library(kite_core
   src/params.cpp
   src/simulate.cpp
+  src/transient.cpp
   src/io.cpp)
 add_library(kite::core ALIAS kite_core)
 target_include_directories(kite_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

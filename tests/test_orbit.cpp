@@ -718,7 +718,10 @@ TEST_CASE("The orbit method's trace is one whole cycle from an arm minimum") {
 TEST_CASE("Methods and integrators are known by name") {
     CHECK(kite::parse_method("orbit") == Method::orbit);
     CHECK(kite::method_name(Method::orbit) == "orbit");
-    CHECK(kite::method_list() == "paper, converged, orbit");
+    CHECK(kite::method_list() == "paper, converged, orbit, transient");
+    CHECK(kite::parse_method("transient") == Method::transient);
+    CHECK(kite::is_success(Status::recovered));
+    CHECK(!kite::is_success(Status::not_recovered));
     CHECK(!kite::parse_method("newton").has_value());
     CHECK(kite::status_name(Status::unstable_orbit) == "unstable_orbit");
     CHECK(!kite::is_success(Status::unstable_orbit));

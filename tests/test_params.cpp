@@ -195,7 +195,7 @@ TEST_CASE("Integer parameters print as integers, the others as doubles") {
             CHECK(j[std::string(info.name)].is_number_float());
     }
     CHECK(j.dump().find("\"paper_cycles\":15,") != std::string::npos);
-    CHECK(j.dump().find("\"max_steps\":2000000}") != std::string::npos);
+    CHECK(j.dump().find("\"max_steps\":2000000,") != std::string::npos);
     const auto* cycles = kite::find_param("paper_cycles");
     CHECK(kite::value_json(*cycles, 2.5).is_number_float());  // not whole: kept as it is
     CHECK(kite::value_json(*kite::find_param("WLOAD"), 80.0).dump() == "80.0");

@@ -12,6 +12,7 @@
 #pragma once
 
 #include "kite/model.hpp"
+#include "kite/transient.hpp"
 
 #include <Eigen/Core>
 
@@ -100,8 +101,20 @@ public:
     // model.hpp's evaluate, counted; `s` is the time since the shift started.
     Aux rhs(const Mode& md, double s, const State& x, State& dx) const {
         ++rhs_evaluations;
+        if (wind_) [[unlikely]]
+            return in_wind(md, s, x, angles(m_, x[TH], x[PHI]), dx);
         return evaluate(m_, md, s, x, dx);
     }
+
+    // A reference wind that varies in time (a transient, transient.hpp): the wind at the
+    // kite is scaled by V0(t) / V0, with t = the shift's start + s on the stepper's clock.
+    // Its segments' ends are stop times (clip_to_stop); where it jumps (a step) the caller
+    // stops there, moves `after_jump` on and refreshes the point.
+    void set_wind(const WindHistory* w) {
+        wind_ = w;
+        inv_V0_ = 1.0 / m_.p.V0;
+    }
+    bool after_jump = false;
     // The part of a Runge-Kutta stage known before the previous stage's right-hand side
     // is done: the stage's angles theta and phi follow from that stage's own omega and
     // V2A (dtheta/dt and dphi/dt are states, not results), so their sines, cosines and
@@ -127,6 +140,8 @@ public:
     }
     [[gnu::always_inline]] Aux rhs(const Mode& md, double s, const State& x, const Lookahead& la, State& dx) const {
         ++rhs_evaluations;
+        if (wind_) [[unlikely]]
+            return in_wind(md, s, x, la.g, dx);
         return evaluate(m_, md, s, x, la.g, dx);
     }
     void refresh(Point& p) const { p.a = rhs(p.mode, p.t_ramp(), p.x, p.f); }
@@ -135,6 +150,10 @@ public:
     // (a kink in alpha), or `h` when there is none ahead. A remainder below 1e-14 s is
     // rounding of a shift's end already reached.
     double clip_to_stop(const Point& p, double h) const {
+        if (wind_) [[unlikely]] {
+            const double to_boundary = wind_->next_boundary(p.t() + 1e-12) - p.t();
+            if (to_boundary > 1e-14 && to_boundary < h) h = to_boundary;
+        }
         if (p.mode.has_shift()) {
             const double to_ramp_end = m_.p.tAOA - p.t_ramp();
             if (to_ramp_end > 1e-14 && to_ramp_end < h) return to_ramp_end;
@@ -453,6 +472,13 @@ public:
 
 private:
     const Model& m_;
+    const WindHistory* wind_ = nullptr;
+    double inv_V0_ = 0.0;
+
+    [[gnu::noinline]] Aux in_wind(const Mode& md, double s, const State& x, Angles g, State& dx) const {
+        g.V *= wind_->at(md.ramp_start.value() + s, after_jump) * inv_V0_;
+        return evaluate(m_, md, s, x, g, dx);
+    }
 
     // The clutch engaged on a flywheel at rest (n omega = omegaF = 0; at the start, at an
     // arm minimum that catches a held flywheel, or a flywheel that stops while engaged).

@@ -83,11 +83,20 @@ constexpr std::array kRegistry{
     ParamInfo{"ode_atol", &Params::ode_atol, Kind::real, "-", 1e-16, 1e-2, false, "solver", "dopri5: absolute error tolerance per step (in rad, rad/s, m/s)"},
     ParamInfo{"orbit_max_iter", &Params::orbit_max_iter, Kind::integer, "-", 1, 1000, false, "solver", "orbit method: Newton iterations before falling back to marching"},
     ParamInfo{"max_steps", &Params::max_steps, Kind::integer, "-", 1000, 1e9, false, "solver", "integration steps allowed per evaluation (bounds a stiff design's work); then not_converged"},
+    // Transients (method transient)
+    ParamInfo{"gust_amplitude", &Params::gust_amplitude, Kind::real, "m/s", -20, 20, false, "transient", "gust amplitude added to V0 (one-minus-cos: its peak; eog: V_gust, peak 0.74 of it; step: the new V0 minus the old)"},
+    ParamInfo{"gust_duration", &Params::gust_duration, Kind::real, "s", 0, 3600, true, "transient", "gust duration (one-minus-cos and eog)"},
+    ParamInfo{"gust_start", &Params::gust_start, Kind::real, "s", 0, 1e5, false, "transient", "time of the gust's start after the transient starts on the orbit"},
+    ParamInfo{"gust_shape", &Params::gust_shape, Kind::choice, "-", 0, 2, false, "transient", "one-minus-cos, eog (IEC 61400-1 extreme operating gust) or step"},
+    ParamInfo{"transient_tolerance", &Params::transient_tolerance, Kind::real, "-", 1e-12, 0.5, false, "transient", "recovered: the state at an arm minimum within this scaled distance of the orbit's"},
+    ParamInfo{"transient_limit", &Params::transient_limit, Kind::real, "s", 0, 1e5, true, "transient", "time marched after the wind settles before the status is not_recovered"},
+    ParamInfo{"wohler_m", &Params::wohler_m, Kind::real, "-", 1, 20, false, "transient", "Woehler (S-N) exponent of the tension's damage-equivalent load"},
 };
 
 // The names of each choice parameter, in index order (the enums of params.hpp).
 constexpr std::array<std::string_view, 3> kWindProfiles{"power", "log", "uniform"};
 constexpr std::array<std::string_view, 2> kDensityModels{"constant", "isa"};
+constexpr std::array<std::string_view, 3> kGustShapes{"one-minus-cos", "eog", "step"};
 
 std::string lower(std::string_view s) {
     std::string out(s);
@@ -184,6 +193,7 @@ std::string unknown_name_message(std::string_view kind, std::string_view name, c
 std::span<const std::string_view> choices(const ParamInfo& info) {
     if (info.member == &Params::wind_profile) return kWindProfiles;
     if (info.member == &Params::rho_model) return kDensityModels;
+    if (info.member == &Params::gust_shape) return kGustShapes;
     return {};
 }
 

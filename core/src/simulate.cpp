@@ -3,6 +3,7 @@
 // methods themselves are in march.hpp and orbit.hpp, over the integrators of
 // integrators.hpp and the hybrid system of hybrid.hpp (docs/methods.md).
 #include "kite/simulate.hpp"
+#include "kite/transient.hpp"
 
 #include "march.hpp"
 #include "orbit.hpp"
@@ -24,6 +25,7 @@ std::string_view method_name(Method m) {
         case Method::paper: return "paper";
         case Method::converged: return "converged";
         case Method::orbit: return "orbit";
+        case Method::transient: return "transient";
     }
     return "unknown";
 }
@@ -58,7 +60,7 @@ std::optional<IntegratorKind> parse_integrator(std::string_view name) {
 IntegratorKind integrator_for(const Params& p, Method method) {
     const auto k = static_cast<IntegratorKind>(static_cast<int>(p.integrator));
     if (k != IntegratorKind::automatic) return k;
-    return method == Method::orbit ? IntegratorKind::dopri5 : IntegratorKind::rk4;
+    return method == Method::orbit || method == Method::transient ? IntegratorKind::dopri5 : IntegratorKind::rk4;
 }
 
 bool OrbitSeed::valid() const {
@@ -90,6 +92,8 @@ std::string_view status_name(Status s) {
     switch (s) {
         case Status::converged: return "converged";
         case Status::completed: return "completed";
+        case Status::recovered: return "recovered";
+        case Status::not_recovered: return "not_recovered";
         case Status::not_converged: return "not_converged";
         case Status::no_oscillation: return "no_oscillation";
         case Status::kite_out_of_range: return "kite_out_of_range";
@@ -101,7 +105,7 @@ std::string_view status_name(Status s) {
     return "unknown";
 }
 
-bool is_success(Status s) { return s == Status::converged || s == Status::completed; }
+bool is_success(Status s) { return s == Status::converged || s == Status::completed || s == Status::recovered; }
 
 void Metrics::set(std::string_view name, double value) {
     for (auto& [k, v] : items_)
@@ -343,6 +347,16 @@ Result simulate(const Params& p, Method method, std::vector<TraceRow>* trace) {
 
 Result simulate(const Params& p, Method method, std::vector<TraceRow>* trace, const OrbitSeed* warm,
                 OrbitSeed* out) {
+    if (method == Method::transient) {
+        // The parameters' gust, from the orbit (transient.hpp); `warm` seeds the orbit and
+        // `out` gets it.
+        TransientResult t = run_transient(p, WindHistory::of(p), 0.0, trace, nullptr, warm, out);
+        Result r;
+        r.status = t.status;
+        r.message = std::move(t.message);
+        r.metrics = std::move(t.metrics);
+        return r;
+    }
     const Model m(p);
     if (out) *out = OrbitSeed{};
     const std::size_t trace_start = trace ? trace->size() : 0;

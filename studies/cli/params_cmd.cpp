@@ -38,12 +38,22 @@ int run_params(bool as_json) {
         return kExitOk;
     }
     // Each column as wide as its longest entry, plus two spaces.
-    std::size_t name_w = 0, range_w = 0;
+    const auto default_text = [&](const ParamInfo& info) {
+        std::ostringstream def;
+        if (info.kind == Kind::choice)
+            def << value_json(info, get_user(defaults, info)).get<std::string>();
+        else
+            def << std::setprecision(6) << get_user(defaults, info);
+        return def.str();
+    };
+    std::size_t name_w = 0, default_w = 9, range_w = 0;
     for (const auto& info : registry()) {
         name_w = std::max(name_w, info.name.size());
+        default_w = std::max(default_w, default_text(info).size());
         range_w = std::max(range_w, range_text(info).size());
     }
-    const int name_col = static_cast<int>(name_w + 2), range_col = static_cast<int>(range_w + 2);
+    const int name_col = static_cast<int>(name_w + 2), default_col = static_cast<int>(default_w + 2),
+              range_col = static_cast<int>(range_w + 2);
     std::string_view group;
     std::cout << std::left;
     for (const auto& info : registry()) {
@@ -51,12 +61,8 @@ int run_params(bool as_json) {
             group = info.group;
             std::cout << (group == "kite" ? "" : "\n") << "[" << group << "]\n";
         }
-        std::ostringstream def;
-        if (info.kind == Kind::choice)
-            def << value_json(info, get_user(defaults, info)).get<std::string>();
-        else
-            def << std::setprecision(6) << get_user(defaults, info);
-        std::cout << "  " << std::setw(name_col) << info.name << std::setw(9) << info.unit << std::setw(11) << def.str()
+        std::cout << "  " << std::setw(name_col) << info.name << std::setw(9) << info.unit << std::setw(default_col)
+                  << default_text(info)
                   << std::setw(range_col) << range_text(info) << info.description << '\n';
     }
     std::cout << "\nColumns: name, unit, default, valid range (or the names allowed), description. Angles are in "

@@ -2,6 +2,7 @@
 
 #include "kite/version.hpp"
 
+#include <algorithm>
 #include <sstream>
 
 namespace kite {
@@ -19,23 +20,34 @@ std::string csv_quote(const std::string& s) {
     return out + "\"";
 }
 
-void csv_header(std::ostream& out, const std::vector<const ParamInfo*>& varying) {
+// The metric columns: every metric a successful evaluation reports, in output order, then
+// any other metric the points carry (a transient's, say), in the order they first appear.
+std::vector<std::string> metric_columns(const std::vector<GridPoint>& points) {
+    std::vector<std::string> cols(metric_names().begin(), metric_names().end());
+    for (const auto& g : points)
+        for (const auto& [k, v] : g.result.at("metrics").items())
+            if (std::find(cols.begin(), cols.end(), k) == cols.end()) cols.push_back(k);
+    return cols;
+}
+
+void csv_header(std::ostream& out, const std::vector<const ParamInfo*>& varying, const std::vector<std::string>& cols) {
     out << "index";
     for (const auto* p : varying) out << ',' << p->name;
     out << ",status";
-    for (const auto m : metric_names()) out << ',' << m;
+    for (const auto& m : cols) out << ',' << m;
     out << ",message\n";
 }
 
-void csv_row(std::ostream& out, const std::vector<const ParamInfo*>& varying, const GridPoint& g) {
+void csv_row(std::ostream& out, const std::vector<const ParamInfo*>& varying, const std::vector<std::string>& cols,
+             const GridPoint& g) {
     const Json& r = g.result;
     out << g.index;
     for (const auto* p : varying) out << ',' << value_json(*p, get_user(g.params, *p)).dump();
     out << ',' << r.at("status").get<std::string>();
     const Json& m = r.at("metrics");
-    for (const auto name : metric_names()) {
+    for (const auto& name : cols) {
         out << ',';
-        if (const auto it = m.find(std::string(name)); it != m.end()) out << it->dump();
+        if (const auto it = m.find(name); it != m.end()) out << it->dump();
     }
     out << ',' << (r.contains("message") ? csv_quote(r.at("message").get<std::string>()) : "") << '\n';
 }
@@ -81,8 +93,9 @@ Json grid_json(const Json& study, const std::vector<GridPoint>& points, std::siz
 
 std::string grid_csv(const std::vector<const ParamInfo*>& varying, const std::vector<GridPoint>& points) {
     std::ostringstream out;
-    csv_header(out, varying);
-    for (const auto& g : points) csv_row(out, varying, g);
+    const auto cols = metric_columns(points);
+    csv_header(out, varying, cols);
+    for (const auto& g : points) csv_row(out, varying, cols, g);
     return out.str();
 }
 

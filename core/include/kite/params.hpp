@@ -84,6 +84,14 @@ struct Params {
     double ode_atol = 1e-6;         // dopri5: absolute error tolerance per step (rad, rad/s, m/s)
     double orbit_max_iter = 40;     // orbit method: Newton iterations before falling back to marching
     double max_steps = 2e6;         // integration steps allowed per evaluation
+    // The transient method (kite transient; docs/methods.md, "Transients")
+    double gust_amplitude = 0.0;    // m/s added to V0 at the gust's height (see GustShape)
+    double gust_duration = 10.0;    // s
+    double gust_start = 0.0;        // s after the transient starts on the orbit
+    double gust_shape = 0;          // GustShape: 0 one-minus-cos, 1 eog, 2 step
+    double transient_tolerance = 1e-3;  // recovery: the arm-minimum state's scaled distance from the orbit's
+    double transient_limit = 600.0; // s marched after the wind settles before not_recovered
+    double wohler_m = 4.0;          // Woehler exponent of the tension's damage-equivalent load
 
     // True while IAD follows Eq. 14; setting IAD through the registry clears it.
     bool IAD_from_eq14 = true;
@@ -99,6 +107,7 @@ double gear_ratio(const Params& p);
 enum class Kind { real, angle, integer, choice };
 enum class WindProfile { power = 0, log = 1, uniform = 2 };
 enum class DensityModel { constant = 0, standard_atmosphere = 1 };
+enum class GustShape { one_minus_cos = 0, eog = 1, step = 2 };
 
 struct ParamInfo {
     std::string_view name;

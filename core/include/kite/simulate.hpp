@@ -21,9 +21,10 @@ enum class Method {
     paper,      // RK4 at dt, discard t_discard, average paper_cycles whole cycles (the paper's procedure)
     converged,  // RK4 at dt until the periodic orbit converges to orbit_rtol, then report its cycle
     orbit,      // Newton's method on the return map at the arm minimum (Dormand-Prince 5(4) by default)
+    transient,  // from the orbit through the parameters' gust (gust_*), until the orbit is regained (transient.hpp)
 };
 // Every method, in the order the help lists them.
-inline constexpr Method kMethods[] = {Method::paper, Method::converged, Method::orbit};
+inline constexpr Method kMethods[] = {Method::paper, Method::converged, Method::orbit, Method::transient};
 std::string_view method_name(Method m);
 // nullopt for an unknown name.
 std::optional<Method> parse_method(std::string_view name);
@@ -44,6 +45,8 @@ IntegratorKind integrator_for(const Params& p, Method method);
 enum class Status {
     converged,          // converged method: the periodic orbit met orbit_rtol
     completed,          // paper method: the procedure ran to its end (no convergence claim)
+    recovered,          // transient: the orbit was regained after the wind settled
+    not_recovered,      // transient: it was not, within transient_limit after the wind settled
     not_converged,      // t_max reached first
     no_oscillation,     // the arm came to rest, or reached no new minimum for kNoOscillationSeconds
     kite_out_of_range,  // tether angle left (0, 180) deg: the kite reached the ground

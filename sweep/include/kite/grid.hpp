@@ -3,7 +3,8 @@
 //
 //   {"kite_version", "study", "points": [{"parameters", "status", "message"?, "metrics"}],
 //    "summary": {"points", "converged", "failed", "seconds"}}
-// CSV: index, each varying parameter, status, every metric (empty when absent), message.
+// CSV: index, each varying parameter, status, every metric (empty when absent; the metrics
+// of metric_names(), then any other the points carry), message.
 #pragma once
 
 #include "kite/batch.hpp"
@@ -26,7 +27,7 @@ struct GridPoint {
 
 // {"status", "message"? (when not empty), "metrics"}.
 nlohmann::ordered_json result_json(const PointResult& r);
-// True for the name of a status that is a valid result (converged, completed).
+// True for the name of a status that is a valid result (converged, completed, recovered).
 bool is_success_name(const std::string& status);
 
 // The grid document; `total` is the number of points the study has, `seconds` its time.
