@@ -12,6 +12,10 @@ endif()
 option(KITE_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(KITE_BUILD_FUZZERS "Build the libFuzzer targets (clang; see the fuzz preset)" OFF)
 option(KITE_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
+# MPI for `mpirun -n N kite sweep` (Debian's libopenmpi-dev), used when found; without it
+# kite builds as before. The asan preset turns it off: Open MPI keeps memory it never
+# frees, which LeakSanitizer would report.
+option(KITE_WITH_MPI "Build kite sweep with MPI when an MPI library is found" ON)
 
 # Dependencies: Debian packages only (see the Makefile's install step).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

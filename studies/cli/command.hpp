@@ -34,6 +34,8 @@ Command add_params(CLI::App& parent);
 Command add_simulate(CLI::App& parent);
 Command add_sweep(CLI::App& parent);
 Command add_optimize(CLI::App& parent);
+Command add_merge(CLI::App& parent);
+Command add_sensitivity(CLI::App& parent);
 // `kite bench` and its nested benchmarks (`kite bench orbit`, `kite bench sweep`).
 Command add_bench(CLI::App& parent);
 

@@ -1,55 +1,22 @@
 // `kite sweep`: run a sweep study in parallel into a result grid (JSON and CSV), with a
-// checkpoint that --resume continues after an interruption.
+// checkpoint that --resume continues after an interruption; one shard of it (--shard K/N)
+// into a shard file for `kite merge`; over MPI ranks when mpirun started it.
 #include "command.hpp"
 #include "progress.hpp"
+#include "study_run.hpp"
 
 #include "kite/io.hpp"
+#include "kite/shard.hpp"
 #include "kite/sweep.hpp"
 
-#include <atomic>
-#include <csignal>
 #include <cstdio>
-#include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
-
-#include <unistd.h>
 
 namespace kite::cli {
 
 namespace {
-
-std::atomic<int> g_stop_signal{0};
-static_assert(std::atomic<int>::is_always_lock_free, "the signal handler needs a lock-free flag");
-std::atomic<bool> g_cancel{false};
-
-extern "C" void on_stop_signal(int sig) {
-    // A second signal stops at once; the checkpoint holds whole lines only, so even
-    // that loses at most the points still running.
-    if (g_stop_signal.exchange(sig) != 0) ::_exit(128 + sig);
-    g_cancel.store(true);
-}
-
-// Installs SIGINT and SIGTERM handlers for the lifetime of the object.
-class StopSignals {
-public:
-    StopSignals() {
-        struct sigaction sa {};
-        sa.sa_handler = on_stop_signal;
-        sigemptyset(&sa.sa_mask);
-        sigaction(SIGINT, &sa, &old_int_);
-        sigaction(SIGTERM, &sa, &old_term_);
-    }
-    ~StopSignals() {
-        sigaction(SIGINT, &old_int_, nullptr);
-        sigaction(SIGTERM, &old_term_, nullptr);
-    }
-    StopSignals(const StopSignals&) = delete;
-    StopSignals& operator=(const StopSignals&) = delete;
-
-private:
-    struct sigaction old_int_ {}, old_term_ {};
-};
 
 struct SweepCliOptions {
     std::string study_file;
@@ -57,52 +24,71 @@ struct SweepCliOptions {
     std::string output;
     bool resume = false;
     bool quiet = false;
+    std::string shard;
 };
 
-int run_sweep_command(const SweepCliOptions& o) {
+int sweep_study(const MpiSession& mpi, const SweepCliOptions& o) {
+    const bool coordinator = !mpi.active() || mpi.rank() == 0;
     const Study study = load_study(o.study_file);
     const std::vector<Params> points = expand(study);
-    const std::string output = o.output.empty() ? study.name + ".grid.json" : o.output;
+    const std::optional<Shard> shard = o.shard.empty() ? std::nullopt : std::optional(parse_shard(o.shard, "--shard"));
+    const std::string output =
+        !o.output.empty() ? o.output
+        : shard           ? study.name + ".shard-" + std::to_string(shard->index) + "-of-" +
+                      std::to_string(shard->count) + ".json"
+                          : study.name + ".grid.json";
     const std::string csv = csv_path(output);
-    AtomicFile grid_file(output), csv_file(csv);  // unwritable outputs fail before any work
+    std::unique_ptr<AtomicFile> grid_file, csv_file;  // unwritable outputs fail before any work
+    if (coordinator) {
+        grid_file = std::make_unique<AtomicFile>(output);
+        if (!shard) csv_file = std::make_unique<AtomicFile>(csv);
+    }
 
     SweepOptions so;
     so.threads = o.threads;
     so.checkpoint = checkpoint_path(output);
     so.resume = o.resume;
-    so.cancel = &g_cancel;
-    Progress progress("kite sweep " + study.name, o.quiet);
-    so.progress = [&](std::size_t done, std::size_t total) { progress.count(done, total, "points"); };
-
-    g_stop_signal = 0;
-    g_cancel = false;
-    SweepRun run;
-    {
-        const StopSignals signals;
-        run = run_sweep(study, points, so);
+    if (shard) so.shard = *shard;
+    const std::string label = "kite sweep " + study.name + (shard ? " shard " + shard->text() : "");
+    const StudyRun r = run_study(mpi, study, points, so, label, "kite sweep", o.quiet);
+    if (!coordinator) return r.exit_status;
+    if (r.stopped) return r.exit_status;
+    const SweepRun& run = r.run;
+    std::string wrote;
+    std::size_t count = points.size(), ok = 0, failed = 0;
+    if (shard) {
+        const nlohmann::ordered_json file = shard_json(study, points, run, *shard);
+        grid_file->commit(file.dump(2) + "\n");
+        count = file.at("summary").at("points").get<std::size_t>();
+        ok = file.at("summary").at("converged").get<std::size_t>();
+        failed = file.at("summary").at("failed").get<std::size_t>();
+        wrote = "wrote " + output + " (merge the shards with 'kite merge')";
+    } else {
+        const nlohmann::ordered_json grid = grid_json(study, points, run);
+        grid_file->commit(grid.dump(2) + "\n");
+        csv_file->commit(grid_csv(study, points, run));
+        ok = grid.at("summary").at("converged").get<std::size_t>();
+        failed = grid.at("summary").at("failed").get<std::size_t>();
+        wrote = "wrote " + output + " and " + csv;
     }
-    progress.finish();
-    if (!run.complete) {
-        const int sig = g_stop_signal.load();
-        std::size_t saved = 0;
-        for (const auto& r : run.results) saved += r.is_null() ? 0 : 1;
-        std::cerr << "kite sweep: stopped by " << (sig == SIGTERM ? "SIGTERM" : "SIGINT") << ": " << saved << " of "
-                  << points.size() << " points are saved in " << so.checkpoint
-                  << "; run the same command with --resume to finish\n";
-        return 128 + (sig != 0 ? sig : SIGINT);
-    }
-    const nlohmann::ordered_json grid = grid_json(study, points, run);
-    grid_file.commit(grid.dump(2) + "\n");
-    csv_file.commit(grid_csv(study, points, run));
     std::remove(so.checkpoint.c_str());
-    const auto& summary = grid.at("summary");
-    std::string line = "kite sweep " + study.name + ": " + std::to_string(points.size()) + " points, " +
-                       std::to_string(summary.at("converged").get<std::size_t>()) + " valid, " +
-                       std::to_string(summary.at("failed").get<std::size_t>()) + " failed, in " +
-                       Progress::fixed(run.seconds, run.seconds < 10.0 ? 2 : 1) + " s";
+    std::string line = label + ": " + std::to_string(count) + " points, " + std::to_string(ok) + " valid, " +
+                       std::to_string(failed) + " failed, in " +
+                       Progress::fixed(run.seconds, run.seconds < 10.0 ? 2 : 1) + " s" + mpi_summary(mpi, r);
     if (run.resumed) line += " (" + std::to_string(run.resumed) + " resumed from the checkpoint)";
-    summary_line(o.quiet, line + "; wrote " + output + " and " + csv);
+    summary_line(o.quiet, line + "; " + wrote);
     return kExitOk;
+}
+
+int run_sweep_command(const SweepCliOptions& o) {
+    check_mpi_launch();
+    const MpiSession mpi;  // MPI_Init only under an MPI launcher
+    try {
+        return sweep_study(mpi, o);
+    } catch (const InputError&) {
+        if (mpi.active() && mpi.rank() != 0) return kExitBadInput;  // rank 0 reports it
+        throw;
+    }
 }
 
 }  // namespace
@@ -123,6 +109,11 @@ Command add_sweep(CLI::App& parent) {
     app->add_flag("--resume", o->resume,
                   "Continue an interrupted sweep from its checkpoint: only the missing points are evaluated, and "
                   "the grid is the one an uninterrupted run writes.");
+    app->add_option("--shard", o->shard,
+                    "Evaluate shard K of N only (whole warm-start chains, the shares balanced) and write a shard "
+                    "file (default NAME.shard-K-of-N.json) for 'kite merge'; resumable like any sweep. For a Slurm "
+                    "array: --shard $((SLURM_ARRAY_TASK_ID+1))/$SLURM_ARRAY_TASK_COUNT (docs/scaling.md).")
+        ->type_name("K/N");
     add_quiet_flag(*app, o->quiet);
     app->footer(
         "The grid is {\"kite_version\", \"study\", \"points\": [{\"parameters\", \"status\", \"message\"?, "
@@ -131,6 +122,8 @@ Command add_sweep(CLI::App& parent) {
         "whole\nat the end and the checkpoint is removed. A failed point keeps its status and message and the\n"
         "sweep goes on. With the study's \"warm_start\" (default true) each point starts from the orbit of\n"
         "the one before it along the last axis, in chains of up to 8 points fixed by the study.\n"
+        "Under mpirun (a kite built with Open MPI) rank 0 hands the chains out to every rank and writes\n"
+        "the grid and checkpoint; the grid is the single-process one (docs/scaling.md).\n"
         "Exit status: 0 the grid was written (failed points included); 2 bad input (nothing is written);\n"
         "130 or 143 stopped by SIGINT or SIGTERM (the checkpoint is kept: finish with --resume); 1 internal error.");
     return {app, [o] { return run_sweep_command(*o); }};

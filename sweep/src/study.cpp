@@ -79,8 +79,74 @@ private:
     std::vector<const ParamInfo*> seen_;
 };
 
+// {"parameter": NAME, "from": a, "to": b}: a sampled parameter's range.
+Axis sample_parameter(const Json& j, const Where& w) {
+    reader::object(j, w, "{\"parameter\": NAME, \"from\": number, \"to\": number}");
+    reader::only_keys(j, w, {"parameter", "from", "to"});
+    Axis a;
+    a.param = &reader::parameter(reader::require(j, w, "parameter", "a parameter name"), w.at("parameter"));
+    if (a.param->kind == Kind::integer)
+        w.at("parameter").fail(std::string(a.param->name) + " takes whole numbers; vary it with a \"values\" axis");
+    const double from = reader::parameter_value(reader::require(j, w, "from", "a number"), w.at("from"), *a.param);
+    const double to = reader::parameter_value(reader::require(j, w, "to", "a number"), w.at("to"), *a.param);
+    if (!(from < to)) w.at("to").fail("expected a number above from = " + num(from) + ", got " + num(to));
+    a.values = {from, to};  // the range; sample_group() replaces it by the drawn values
+    return a;
+}
+
+AxisGroup sample_group(const Json& j, const Where& w, Claims& claims) {
+    reader::only_keys(j, w, {"sample"});
+    const Where ws = w.at("sample");
+    const Json& sj = reader::object(j.at("sample"), ws,
+                                    "a sample {\"design\", \"points\", \"seed\"?, \"scramble\"?, \"parameters\"}");
+    reader::only_keys(sj, ws, {"design", "points", "seed", "scramble", "parameters"});
+    AxisGroup g;
+    const std::string name =
+        reader::choice(reader::require(sj, ws, "design", "one of " + reader::join(design_names())),
+                       ws.at("design"), design_names(), "design");
+    g.design = *parse_design(name);
+    g.sample_points = static_cast<std::size_t>(reader::integer_in(
+        reader::require(sj, ws, "points", "a whole number of points"), ws.at("points"), 1,
+        static_cast<long long>(kMaxStudyPoints)));
+    const std::uint64_t seed =
+        sj.contains("seed") ? static_cast<std::uint64_t>(reader::integer_in(sj.at("seed"), ws.at("seed"), 0,
+                                                                            (1LL << 53)))
+                            : 1;
+    bool scramble = false;
+    if (sj.contains("scramble")) {
+        if (*g.design == Design::latin_hypercube)
+            ws.at("scramble").fail("a Latin hypercube is not scrambled; \"scramble\" is for sobol and saltelli");
+        scramble = reader::boolean(sj.at("scramble"), ws.at("scramble"));
+    }
+    const Where wp = ws.at("parameters");
+    const Json& params = reader::require(sj, ws, "parameters", "a list of {\"parameter\", \"from\", \"to\"}");
+    if (!params.is_array() || params.empty())
+        wp.fail("expected a non-empty list of {\"parameter\", \"from\", \"to\"}");
+    const std::size_t dims = params.size() * (*g.design == Design::saltelli ? 2 : 1);
+    if (*g.design != Design::latin_hypercube && dims > max_sobol_dimension())
+        wp.fail("at most " + std::to_string(max_sobol_dimension()) + " dimensions for Sobol' points; " +
+                std::to_string(dims) + " asked");
+    const std::size_t d = params.size();
+    if (design_size(*g.design, g.sample_points, d) > kMaxStudyPoints)
+        ws.at("points").fail("the sample would have more than " + std::to_string(kMaxStudyPoints) + " points");
+    for (std::size_t k = 0; k < d; ++k) {
+        g.axes.push_back(sample_parameter(params[k], wp.at(k)));
+        claims.claim(g.axes.back().param, wp.at(k).at("parameter"));
+    }
+    const UnitPoints u = design_points(*g.design, g.sample_points, d, scramble, seed);
+    for (std::size_t k = 0; k < d; ++k) {
+        Axis& a = g.axes[k];
+        const double from = a.values[0], to = a.values[1];
+        g.ranges.emplace_back(from, to);
+        a.values.clear();
+        for (const auto& row : u) a.values.push_back(from + (to - from) * row[k]);
+    }
+    return g;
+}
+
 AxisGroup parse_group(const Json& j, const Where& w, Claims& claims) {
     AxisGroup g;
+    if (j.is_object() && j.contains("sample")) return sample_group(j, w, claims);
     if (!(j.is_object() && j.contains("zip"))) {
         g.axes.push_back(parse_axis(j, w));
         claims.claim(g.axes.back().param, w.at("parameter"));
@@ -144,6 +210,30 @@ void parse_links(Study& s, const Json& j, const Where& top, Claims& claims) {
     for (std::size_t i = 0; i < links.size(); ++i) s.links.push_back(parse_link(s, links[i], wl.at(i), claims));
 }
 
+void parse_sensitivity(Study& s, const Json& j, const Where& top) {
+    if (!j.contains("sensitivity")) return;
+    const Where w = top.at("sensitivity");
+    const Json& o = reader::object(j.at("sensitivity"), w,
+                                   "{\"metrics\": [NAME, ...], \"bootstrap\"?, \"confidence\"?, \"seed\"?}");
+    reader::only_keys(o, w, {"metrics", "bootstrap", "confidence", "seed"});
+    if (o.contains("metrics")) {
+        const Json& m = o.at("metrics");
+        const Where wm = w.at("metrics");
+        if (!m.is_array() || m.empty()) wm.fail("expected a non-empty list of metric names");
+        std::vector<std::string> names;
+        for (const auto n : metric_names()) names.emplace_back(n);
+        s.sensitivity.metrics.clear();
+        for (std::size_t k = 0; k < m.size(); ++k)
+            s.sensitivity.metrics.push_back(reader::choice(m[k], wm.at(k), names, "metric"));
+    }
+    if (o.contains("bootstrap"))
+        s.sensitivity.bootstrap = static_cast<std::size_t>(reader::integer_in(o.at("bootstrap"), w.at("bootstrap"), 0, 100000));
+    if (o.contains("confidence"))
+        s.sensitivity.confidence = reader::number_in(o.at("confidence"), w.at("confidence"), 0.0, 0.999, true);
+    if (o.contains("seed"))
+        s.sensitivity.seed = static_cast<std::uint64_t>(reader::integer_in(o.at("seed"), w.at("seed"), 0, (1LL << 53)));
+}
+
 std::string study_name(const Json& j, const Where& top) {
     const std::string name = reader::text(reader::require(j, top, "name", "a name (a string)"), top.at("name"));
     // The name becomes the default output file name: keep it to a safe file name.
@@ -178,6 +268,8 @@ std::size_t Study::size() const {
 std::size_t Study::chain_length() const {
     // The paper method always starts from rest (its procedure), so a seed has no use there.
     if (!warm_start || method == Method::paper || groups.empty()) return 1;
+    // Consecutive points of a sampled axis are far apart: a warm start would not help.
+    if (groups.back().design) return 1;
     return std::min(kWarmChain, groups.back().size());
 }
 
@@ -192,8 +284,8 @@ std::vector<const ParamInfo*> Study::varying() const {
 Study parse_study(const Json& j, const std::string& source) {
     const Where top{source};
     reader::object(j, top, "a study: a JSON object with \"name\", \"axes\" and optional \"description\", "
-                           "\"method\", \"warm_start\", \"base\", \"links\"");
-    reader::only_keys(j, top, {"name", "description", "method", "warm_start", "base", "axes", "links"});
+                           "\"method\", \"warm_start\", \"base\", \"links\", \"sensitivity\"");
+    reader::only_keys(j, top, {"name", "description", "method", "warm_start", "base", "axes", "links", "sensitivity"});
     Study s;
     s.json = j;
     s.source = source;
@@ -205,6 +297,7 @@ Study parse_study(const Json& j, const std::string& source) {
     Claims claims;
     parse_axes(s, j, top, claims);
     parse_links(s, j, top, claims);
+    parse_sensitivity(s, j, top);
     return s;
 }
 

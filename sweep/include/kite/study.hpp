@@ -15,15 +15,29 @@
 // With "warm_start" (the default) the points are evaluated in chains of up to kWarmChain
 // consecutive points along the innermost axis, each started from the orbit of the one
 // before it (see sweep.hpp).
+//
+// A sampled axis draws its points instead of listing them (design.hpp):
+//   {"sample": {"design": "latin_hypercube" | "sobol" | "saltelli", "points": N,
+//               "seed": S, "scramble": true,
+//               "parameters": [{"parameter": "V0", "from": 4, "to": 8}, ...]}}
+// is a zip of one axis per parameter, each value from + (to - from) u with u from the
+// design; it combines with the other axes as any zip does. A sampled innermost axis is
+// never warm-started (its neighbours are far apart). "sensitivity" settings
+// {"metrics", "bootstrap", "confidence", "seed"} serve `kite sensitivity`, whose study has
+// one axis, a "saltelli" sample.
 #pragma once
 
+#include "kite/design.hpp"
 #include "kite/params.hpp"
 #include "kite/simulate.hpp"
 
 #include <nlohmann/json.hpp>
 
 #include <cstddef>
+#include <cstdint>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace kite {
@@ -37,6 +51,10 @@ struct Axis {
 // Axes that advance together (a plain axis is a group of one).
 struct AxisGroup {
     std::vector<Axis> axes;
+    // A sampled group ("sample" in the study): its design and its number of (base) points.
+    std::optional<Design> design;
+    std::size_t sample_points = 0;
+    std::vector<std::pair<double, double>> ranges;  // each axis's [from, to)
     std::size_t size() const { return axes.front().values.size(); }
 };
 
@@ -53,6 +71,14 @@ inline constexpr std::size_t kMaxStudyPoints = 1'000'000;
 // to share among the threads.
 inline constexpr std::size_t kWarmChain = 8;
 
+// The "sensitivity" settings of a study (`kite sensitivity`, sensitivity.hpp).
+struct SensitivitySettings {
+    std::vector<std::string> metrics{"cp"};  // the metrics whose indices are computed
+    std::size_t bootstrap = 1000;            // bootstrap resamples for the intervals
+    double confidence = 0.95;                // of the intervals
+    std::uint64_t seed = 1;                  // of the resampling
+};
+
 struct Study {
     nlohmann::ordered_json json;  // the study as read, for the result grid
     std::string source;           // the file it came from, for messages
@@ -63,6 +89,7 @@ struct Study {
     Params base;                  // defaults with "base" applied (not finalized)
     std::vector<AxisGroup> groups;
     std::vector<Link> links;
+    SensitivitySettings sensitivity;
 
     std::size_t size() const;  // number of points
     // Points per warm-start chain: kWarmChain or the innermost axis's length, whichever

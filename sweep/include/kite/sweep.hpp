@@ -51,6 +51,36 @@ void evaluate_all(const std::vector<Params>& points, Method method, int threads,
                   const std::function<bool(std::size_t)>& skip = {}, const std::atomic<bool>* cancel = nullptr,
                   const Chains& chains = {});
 
+// One evaluation as the sweep engine makes it: the point, its method, the orbit to start
+// from (nullptr: from rest) and where to put the orbit found (nullptr: not wanted). Empty:
+// kite::simulate. Tests put a function of their own here (an analytic test function, say).
+using Evaluator = std::function<Result(const Params&, Method, const OrbitSeed* warm, OrbitSeed* seed)>;
+
+// A warm-start chain: the points [begin, end), evaluated in order.
+struct ChainRange {
+    std::size_t begin = 0, end = 0;
+    std::size_t size() const { return end - begin; }
+};
+// The chains of `n` points, in point order.
+std::vector<ChainRange> chain_ranges(std::size_t n, const Chains& c);
+std::vector<ChainRange> chain_ranges(const Study& s);
+
+// A share of a study for one process of many: shard `index` of `count`, 1-based, as
+// `--shard K/N` gives it. Every chain belongs to exactly one shard.
+struct Shard {
+    std::size_t index = 1, count = 1;
+    bool whole() const { return count == 1; }
+    std::string text() const { return std::to_string(index) + "/" + std::to_string(count); }
+};
+// "K/N" with 1 <= K <= N <= 100000; an InputError naming `source` otherwise.
+Shard parse_shard(const std::string& text, const std::string& source);
+// The shard (0-based) of each chain: in point order, each chain goes to the shard with the
+// fewest points so far (the lowest one on a tie), so the shares differ by less than one
+// chain's length and each shard's chains are spread over the whole study.
+std::vector<std::size_t> chain_shards(const std::vector<ChainRange>& chains, std::size_t count);
+// The chains of one shard, in point order.
+std::vector<ChainRange> shard_chains(const Study& s, const Shard& shard);
+
 struct SweepOptions {
     int threads = 0;         // 0: one per core
     std::string checkpoint;  // checkpoint file; empty: none
@@ -58,6 +88,10 @@ struct SweepOptions {
     const std::atomic<bool>* cancel = nullptr;  // set (by a signal handler, say) to stop early
     // Called after each point, one call at a time: (points done, points in all).
     std::function<void(std::size_t, std::size_t)> progress;
+    // Evaluate only this share of the study (its checkpoint names it); whole by default.
+    Shard shard;
+    // The evaluation; empty: kite::simulate.
+    Evaluator evaluator;
 };
 
 struct SweepRun {
@@ -65,7 +99,7 @@ struct SweepRun {
     std::vector<nlohmann::ordered_json> results;
     std::size_t resumed = 0;    // taken from the checkpoint
     std::size_t evaluated = 0;  // evaluated in this run
-    bool complete = false;      // every point has a result
+    bool complete = false;      // every point (of the shard, for a shard) has a result
     double seconds = 0.0;       // wall time of this run
 };
 
