@@ -24,6 +24,8 @@ PYTHON ?= $(shell for p in /usr/bin/python3 python3; do $$p -c 'import matplotli
 # plotting layers, so the install step lives in one place.
 DEB_PACKAGES := cmake g++ make libeigen3-dev libnlopt-cxx-dev nlohmann-json3-dev catch2 \
                 libcli11-dev python3-matplotlib
+# Boost.Random's Sobol' sequence (header-only); Open MPI for `mpirun -n N kite sweep` and its test.
+DEB_PACKAGES += libboost-dev libopenmpi-dev openmpi-bin
 # The fuzzing stage's compiler and runtime (libFuzzer comes with clang's runtime).
 FUZZ_PACKAGES := clang-14 libclang-rt-14-dev libomp-14-dev
 # Seconds each libFuzzer target runs in `make fuzz`.

@@ -24,3 +24,10 @@ target_compile_definitions(kite_tests PRIVATE
   KITE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(kite_tests kite)
 catch_discover_tests(kite_tests)
+
+# MPI runs of kite sweep (three ranks on any machine), only in builds with MPI: the asan
+# preset builds without it (Open MPI keeps memory it never frees).
+if(KITE_HAVE_MPI)
+  add_test(NAME mpi_sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_mpi.sh $<TARGET_FILE:kite> ${MPIEXEC_EXECUTABLE})
+  set_tests_properties(mpi_sweep PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
+endif()
