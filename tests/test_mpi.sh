@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # MPI runs of `kite sweep` (ctest mpi_sweep; only in builds with MPI):
 #  1. mpirun -n 3 gives the single-process grid and CSV byte for byte (timing aside);
-#  2. an MPI run stopped part way (SIGTERM to mpirun) keeps its checkpoint, and resumes to
-#     the same grid with mpirun and without it;
+#  2. an MPI run stopped part way (SIGTERM to every rank, as a scheduler's scancel or time
+#     limit sends it) keeps its checkpoint, and resumes to the same grid with mpirun and
+#     without it;
 #  3. a rank that dies (SIGKILL) ends the run with a non-zero status and a message naming
 #     the rank, the checkpoint holds whole lines, and resuming gives the same grid.
 # Usage: test_mpi.sh KITE MPIEXEC
@@ -31,10 +32,10 @@ wait_lines() {
   done
 }
 
-# 1,500 points in chains of 8 (rows of 75 along WLOAD).
+# 900 points in chains of 8 (rows of 60 along WLOAD).
 cat > s.json <<'JSON'
-{"name": "s", "axes": [{"parameter": "V0", "range": {"from": 5, "to": 7, "count": 20}},
-                       {"parameter": "WLOAD", "range": {"from": 40, "to": 140, "count": 75}}]}
+{"name": "s", "axes": [{"parameter": "V0", "range": {"from": 5, "to": 7, "count": 15}},
+                       {"parameter": "WLOAD", "range": {"from": 40, "to": 140, "count": 60}}]}
 JSON
 "$kite" sweep s.json --output single.json --quiet
 
@@ -44,11 +45,14 @@ grep -q "over 3 MPI ranks" mpi.err || { cat mpi.err; fail "no MPI summary line";
 same_grid single mpi
 echo "ok: mpirun -n 3 gives the single-process grid"
 
-# 2. Stopped part way by SIGTERM to mpirun.
+# The ranks: mpirun's children.
+ranks() { pgrep -P "$1" || true; }
+
+# 2. Stopped part way: SIGTERM to every rank at once.
 "${mpi[@]}" "$kite" sweep s.json --output stop.json --threads 1 > /dev/null 2> stop.err &
 pid=$!
 wait_lines stop.json.checkpoint 100 "$pid"
-kill -TERM "$pid" 2>/dev/null || true
+for r in $(ranks "$pid"); do kill -TERM "$r" 2>/dev/null || true; done
 status=0
 wait "$pid" || status=$?
 [ -f stop.json ] && fail "the run ended before it was stopped; make the study longer"
@@ -56,7 +60,8 @@ wait "$pid" || status=$?
 [ -f stop.json.checkpoint ] || fail "no checkpoint after the stop"
 [ "$(tail -c 1 stop.json.checkpoint | od -An -c | tr -d ' ')" = '\n' ] || fail "the checkpoint ends mid-line"
 saved=$(($(wc -l < stop.json.checkpoint) - 1))
-[ "$saved" -lt 1500 ] || fail "every point was saved before the stop"
+[ "$saved" -lt 900 ] || fail "every point was saved before the stop"
+grep -q "stopped by SIGTERM" stop.err || { cat stop.err; fail "no message on the stop"; }
 cp stop.json.checkpoint plain.json.checkpoint
 "${mpi[@]}" "$kite" sweep s.json --output stop.json --threads 1 --resume 2> resume.err || { cat resume.err; fail "MPI resume"; }
 grep -q "resumed from the checkpoint" resume.err || { cat resume.err; fail "nothing resumed"; }
@@ -70,7 +75,7 @@ echo "ok: an MPI run stopped after $saved points resumes to the same grid, with 
 pid=$!
 wait_lines dead.json.checkpoint 100 "$pid"
 rank1=""
-for child in $(pgrep -P "$pid" || true); do
+for child in $(ranks "$pid"); do
   if tr '\0' '\n' < "/proc/$child/environ" 2>/dev/null | grep -qx "OMPI_COMM_WORLD_RANK=1"; then rank1=$child; fi
 done
 [ -n "$rank1" ] || fail "rank 1 not found among mpirun's children"

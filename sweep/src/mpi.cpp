@@ -10,7 +10,9 @@
 #include <mpi.h>
 
 #include <algorithm>
+#include <charconv>
 #include <deque>
+#include <string_view>
 #include <mutex>
 #include <thread>
 
@@ -154,6 +156,7 @@ public:
     SweepRun run(MpiStats* stats) {
         const auto t0 = Clock::now();
         run_.results.assign(points_.size(), Json());
+        lines_.assign(points_.size(), std::string());
         std::vector<OrbitSeed> seeds(points_.size());
         try {
             ckpt_ = engine::open_checkpoint(s_, o_, run_, seeds);
@@ -182,6 +185,7 @@ public:
         }
         local.join();
         drain_local();
+        parse_lines();
         run_.complete = done_ == total_;
         run_.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
         if (stats) *stats = stats_;
@@ -241,17 +245,41 @@ private:
         local_done_ = true;
     }
 
-    void take(const std::string& line, int rank) {
-        if (line.empty()) return;
+    // A finished point's line: into the checkpoint at once, into the results at the end
+    // (parsing it here would make the coordinator's main thread the bottleneck).
+    void take(std::string_view line, int rank) {
+        constexpr std::string_view kHead = R"({"index":)";
+        if (line.substr(0, kHead.size()) != kHead) return;
         std::size_t i = 0;
-        Json r = engine::line_result(line, i);
-        if (i >= run_.results.size() || !run_.results[i].is_null()) return;
-        if (ckpt_) ckpt_->line(line);
-        run_.results[i] = std::move(r);
+        const char* at = line.data() + kHead.size();
+        if (std::from_chars(at, line.data() + line.size(), i).ec != std::errc{} || i >= lines_.size() ||
+            !run_.results[i].is_null() || !lines_[i].empty())
+            return;
+        if (ckpt_) unwritten_.append(line).push_back('\n');
+        lines_[i] = line;
         ++run_.evaluated;
         ++done_;
         ++stats_.points[static_cast<std::size_t>(rank)];
         if (o_.progress) o_.progress(done_, total_);
+    }
+
+    // The lines taken since the last flush, in one write: a kill during it leaves whole
+    // lines and at most one cut short at the end, which resuming drops.
+    void flush() {
+        if (!ckpt_ || unwritten_.empty()) return;
+        unwritten_.pop_back();  // line() adds the last newline
+        ckpt_->line(unwritten_);
+        unwritten_.clear();
+    }
+
+    // The results of this run's lines, as a single process takes them (on every thread).
+    void parse_lines() {
+        for_each_slot(lines_.size(), o_.threads, [this](std::size_t i) {
+            if (lines_[i].empty()) return;
+            std::size_t index = 0;
+            run_.results[i] = engine::line_result(lines_[i], index);
+            std::string().swap(lines_[i]);
+        });
     }
 
     bool drain_local() {
@@ -262,6 +290,7 @@ private:
             if (local_error_) std::rethrow_exception(local_error_);
         }
         for (const auto& l : lines) take(l, 0);
+        flush();
         return !lines.empty();
     }
 
@@ -279,11 +308,13 @@ private:
                 ++stats_.messages;
                 const std::size_t nl = text.find('\n');
                 const Json head = Json::parse(text.substr(0, nl));
-                for (std::size_t at = nl + 1; at < text.size();) {
-                    const std::size_t end = std::min(text.find('\n', at), text.size());
-                    take(text.substr(at, end - at), from);
+                const std::string_view all(text);
+                for (std::size_t at = nl + 1; at < all.size();) {
+                    const std::size_t end = std::min(all.find('\n', at), all.size());
+                    take(all.substr(at, end - at), from);
                     at = end + 1;
                 }
+                flush();
                 if (head.value("final", false)) {
                     stopped[static_cast<std::size_t>(from)] = true;
                     --running;
@@ -319,6 +350,8 @@ private:
     const Chains chains_;
     SweepRun run_;
     std::unique_ptr<engine::CheckpointWriter> ckpt_;
+    std::vector<std::string> lines_;  // this run's line of each point taken
+    std::string unwritten_;
     std::size_t total_ = 0, done_ = 0;
     std::mutex mutex_;  // guards pending_, inbox_ and local_error_
     std::deque<engine::Work> pending_;

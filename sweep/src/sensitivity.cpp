@@ -38,7 +38,8 @@ void estimate(const Rows& r, const std::vector<std::size_t>& pick, std::vector<d
     for (std::size_t i = 0; i < d; ++i) {
         double s = 0.0, t = 0.0;
         for (const auto j : pick) {
-            s += r.fb[j] * (r.fab[i][j] - r.fa[j]);
+            // Centred outputs: the same expectation, without the spread a large mean adds.
+            s += (r.fb[j] - mean) * (r.fab[i][j] - r.fa[j]);
             t += (r.fa[j] - r.fab[i][j]) * (r.fa[j] - r.fab[i][j]);
         }
         first[i] = s / n / var;

@@ -5,7 +5,10 @@
 // from B_j), and V the variance of the 2N outputs f(A), f(B):
 //   first order  S_i  = mean_j f(B_j) (f(AB_ij) - f(A_j)) / V        (Saltelli et al. 2010)
 //   total        ST_i = mean_j (f(A_j) - f(AB_ij))^2 / (2 V)          (Jansen 1999)
-// Confidence intervals: percentile intervals over bootstrap resamples of the base rows.
+// with f(B_j) centred on the mean of the 2N outputs (the same expectation, as
+// mean_j (f(AB_ij) - f(A_j)) tends to 0, and a smaller spread when the mean is large
+// against the spread of f). Confidence intervals: percentile intervals over bootstrap
+// resamples of the base rows.
 // A base row in which any of its d + 2 evaluations lacks the metric (a failed point) is
 // left out, and counted.
 #pragma once
