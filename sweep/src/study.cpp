@@ -129,6 +129,10 @@ AxisGroup sample_group(const Json& j, const Where& w, Claims& claims) {
     const std::size_t d = params.size();
     if (design_size(*g.design, g.sample_points, d) > kMaxStudyPoints)
         ws.at("points").fail("the sample would have more than " + std::to_string(kMaxStudyPoints) + " points");
+    constexpr std::size_t kMaxSampleValues = std::size_t{1} << 24;  // 128 MB of doubles
+    if (design_size(*g.design, g.sample_points, d) * d > kMaxSampleValues)
+        ws.at("points").fail("the sample would hold more than " + std::to_string(kMaxSampleValues) +
+                             " values (points x parameters)");
     for (std::size_t k = 0; k < d; ++k) {
         g.axes.push_back(sample_parameter(params[k], wp.at(k)));
         claims.claim(g.axes.back().param, wp.at(k).at("parameter"));
