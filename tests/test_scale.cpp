@@ -73,15 +73,19 @@ TEST_CASE("Shards: every chain in exactly one shard, the shares balanced", "[sca
 }
 
 TEST_CASE("kite sweep --shard and kite merge: three shards give the single-process grid byte for byte", "[scale]") {
-    const auto d = scratch("shards");
-    write(d / "s.json", kStudy);
-    REQUIRE(run_kite("sweep s.json --output single.json --quiet", d).status == 0);
-    for (int k = 1; k <= 3; ++k) {
-        const Run r = run_kite("sweep s.json --shard " + std::to_string(k) + "/3 --threads 1", d);
-        REQUIRE(r.status == 0);
-        CHECK_THAT(r.err, Catch::Contains("shard " + std::to_string(k) + "/3"));
-        CHECK_FALSE(fs::exists(d / ("s.shard-" + std::to_string(k) + "-of-3.json.checkpoint")));
-    }
+    // The sweeps once, for every section (Catch runs the test's body again for each).
+    static const fs::path d = [] {
+        const auto dir = scratch("shards");
+        write(dir / "s.json", kStudy);
+        REQUIRE(run_kite("sweep s.json --output single.json --quiet", dir).status == 0);
+        for (int k = 1; k <= 3; ++k) {
+            const Run r = run_kite("sweep s.json --shard " + std::to_string(k) + "/3 --threads 1", dir);
+            REQUIRE(r.status == 0);
+            CHECK_THAT(r.err, Catch::Contains("shard " + std::to_string(k) + "/3"));
+            CHECK_FALSE(fs::exists(dir / ("s.shard-" + std::to_string(k) + "-of-3.json.checkpoint")));
+        }
+        return dir;
+    }();
     const Json shard = Json::parse(slurp(d / "s.shard-2-of-3.json"));
     CHECK(shard["shard"]["index"] == 2);
     CHECK(shard["shard"]["count"] == 3);
@@ -101,7 +105,7 @@ TEST_CASE("kite sweep --shard and kite merge: three shards give the single-proce
         CHECK_FALSE(fs::exists(d / "x.json"));
     }
     SECTION("a duplicated shard is refused with exit status 2, naming it") {
-        fs::copy_file(d / "s.shard-1-of-3.json", d / "copy.json");
+        fs::copy_file(d / "s.shard-1-of-3.json", d / "copy.json", fs::copy_options::overwrite_existing);
         const Run r = run_kite("merge s.json s.shard-1-of-3.json s.shard-2-of-3.json copy.json s.shard-3-of-3.json "
                                "--output x.json", d);
         CHECK(r.status == 2);
@@ -130,7 +134,7 @@ TEST_CASE("kite sweep --shard and kite merge: three shards give the single-proce
     }
 }
 
-TEST_CASE("A shard stopped part way resumes to the same shard; its checkpoint names the shard", "[scale]") {
+TEST_CASE("A shard stopped part way resumes to the same shard, and its checkpoint names the shard", "[scale]") {
     const auto d = scratch("shard_resume");
     const auto s = study(kStudy);
     const auto pts = kite::expand(s);
