@@ -12,6 +12,13 @@ endif()
 option(KITE_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(KITE_BUILD_FUZZERS "Build the libFuzzer targets (clang; see the fuzz preset)" OFF)
 option(KITE_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
+# The Python package kitepower (pybind11; python/). The asan preset turns it off: an
+# extension built with AddressSanitizer only loads into an interpreter started with
+# libasan preloaded (LD_PRELOAD), and then ASan reports the interpreter's own leaks, so
+# the Python tests run in the normal build only.
+option(KITE_PYTHON "Build the Python package kitepower (needs pybind11-dev, python3-dev, python3-numpy)" ON)
+# Install directories (bin, lib, include) for the install() rules of each component.
+include(GNUInstallDirs)
 
 # Dependencies: Debian packages only (see the Makefile's install step).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -45,10 +52,32 @@ add_subdirectory(core)
 add_subdirectory(sweep)
 add_subdirectory(optimize)
 add_subdirectory(studies)
+if(KITE_PYTHON)
+  add_subdirectory(python)
+endif()
+
+# `cmake --install build --prefix P` (and `make install`): the kite program, the core,
+# sweep and optimize libraries with their headers, and a CMake package:
+#   find_package(kitepower) -> kitepower::core, kitepower::sweep, kitepower::optimize
+install(TARGETS kite RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS kite_warnings EXPORT kitepowerTargets)
+set_target_properties(kite_warnings PROPERTIES EXPORT_NAME warnings)
+set(KITE_CMAKE_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/kitepower)
+install(EXPORT kitepowerTargets NAMESPACE kitepower:: DESTINATION ${KITE_CMAKE_INSTALL_DIR})
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/kitepowerConfig.cmake.in ${PROJECT_BINARY_DIR}/kitepowerConfig.cmake
+  INSTALL_DESTINATION ${KITE_CMAKE_INSTALL_DIR})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/kitepowerConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/kitepowerConfig.cmake ${PROJECT_BINARY_DIR}/kitepowerConfigVersion.cmake
+  DESTINATION ${KITE_CMAKE_INSTALL_DIR})
 
 if(KITE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+  add_subdirectory(tests/install)
+  if(KITE_PYTHON)
+    add_subdirectory(tests/python)
+  endif()
 endif()
 if(KITE_BUILD_FUZZERS)
   add_subdirectory(tests/fuzz)

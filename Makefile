@@ -5,6 +5,7 @@
 #   make fuzz       build and run the libFuzzer targets (clang 14, build-fuzz/)
 #   make reproduce  install missing packages, build, run the main job into results/
 #   make deps       install the missing Debian packages (as root), or name them
+#   make install    build, then install into PREFIX (default /usr/local)
 #
 # README.md says how to use them; docs/ has the model, the methods and the validation.
 # Packages come from Debian only. Run as root on Debian, missing ones are installed with
@@ -24,6 +25,7 @@ PYTHON ?= $(shell for p in /usr/bin/python3 python3; do $$p -c 'import matplotli
 # plotting layers, so the install step lives in one place.
 DEB_PACKAGES := cmake g++ make libeigen3-dev libnlopt-cxx-dev nlohmann-json3-dev catch2 \
                 libcli11-dev python3-matplotlib
+DEB_PACKAGES += pybind11-dev python3-dev python3-numpy python3-pytest python3-pandas
 # The fuzzing stage's compiler and runtime (libFuzzer comes with clang's runtime).
 FUZZ_PACKAGES := clang-14 libclang-rt-14-dev libomp-14-dev
 # Seconds each libFuzzer target runs in `make fuzz`.
@@ -136,6 +138,13 @@ reproduce-optimize: build
 	$(KITE) optimize studies/optimize/power_curve.json --output $(OPT_RESULTS)/power_curve_outcome.json \
 	  --grid $(OPT_RESULTS)/power_curve.json
 	@echo "Wrote $(OPT_RESULTS)/best_load.json, design_v6.json, power_curve.json (grid), power_curve.csv, power_curve_outcome.json"
+
+# Installs the kite program, the libraries with their headers and CMake package, and the
+# Python package kitepower under PREFIX (README.md, "Install into a prefix").
+PREFIX ?= /usr/local
+.PHONY: install
+install: build
+	cmake --install $(BUILD_DIR) --prefix $(PREFIX)
 
 clean:
 	rm -rf $(BUILD_DIR) build-asan build-fuzz

@@ -11,3 +11,10 @@ target_include_directories(kite_optimize PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/incl
 target_link_libraries(kite_optimize
   PUBLIC kite::core kite::sweep
   PRIVATE ${KITE_NLOPT_TARGET} OpenMP::OpenMP_CXX kite::warnings)
+
+# Installed as kitepower::optimize (find_package(kitepower)), position-independent like the core.
+set_target_properties(kite_optimize PROPERTIES EXPORT_NAME optimize POSITION_INDEPENDENT_CODE ON)
+set_property(TARGET kite_optimize PROPERTY INTERFACE_INCLUDE_DIRECTORIES
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+install(TARGETS kite_optimize EXPORT kitepowerTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/kite DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -13,3 +13,10 @@ target_include_directories(kite_sweep PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
 target_link_libraries(kite_sweep
   PUBLIC kite::core
   PRIVATE OpenMP::OpenMP_CXX kite::warnings)
+
+# Installed as kitepower::sweep (find_package(kitepower)), position-independent like the core.
+set_target_properties(kite_sweep PROPERTIES EXPORT_NAME sweep POSITION_INDEPENDENT_CODE ON)
+set_property(TARGET kite_sweep PROPERTY INTERFACE_INCLUDE_DIRECTORIES
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+install(TARGETS kite_sweep EXPORT kitepowerTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/kite DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
