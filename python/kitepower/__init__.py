@@ -114,11 +114,13 @@ class SimulationResult:
         For ``orbit`` and ``converged`` with a valid result, the orbit's section state,
         period and return-map Jacobian (43 numbers): pass it as ``simulate(...,
         warm=result.seed)`` to start a neighbouring design from this orbit.
+    seconds : float
+        Wall time of the evaluation itself (the C++ call, without the Python layer).
     """
 
-    __slots__ = ("status", "message", "metrics", "parameters", "method", "trace", "seed")
+    __slots__ = ("status", "message", "metrics", "parameters", "method", "trace", "seed", "seconds")
 
-    def __init__(self, status, message, metrics, parameters, method, trace, seed):
+    def __init__(self, status, message, metrics, parameters, method, trace, seed, seconds):
         self.status = status
         self.message = message
         self.metrics = metrics
@@ -126,6 +128,7 @@ class SimulationResult:
         self.method = method
         self.trace = trace
         self.seed = seed
+        self.seconds = seconds
 
     @property
     def ok(self):

@@ -103,15 +103,29 @@ int read_threads(const std::optional<int>& threads) {
     return *threads;
 }
 
+// The registry's names as Python strings, made once (the module lives as long as the
+// interpreter, so they are never freed).
+const std::vector<py::object>& param_names() {
+    static const auto* names = [] {
+        auto* v = new std::vector<py::object>;
+        for (const auto& info : kite::registry()) v->push_back(py::str(info.name.data(), info.name.size()));
+        return v;
+    }();
+    return *names;
+}
+
 // Every parameter by name, interface units, integer parameters as Python ints.
 py::dict params_dict(const kite::Params& p) {
     py::dict d;
-    for (const auto& info : kite::registry()) {
+    const auto reg = kite::registry();
+    const auto& names = param_names();
+    for (std::size_t i = 0; i < reg.size(); ++i) {
+        const auto& info = reg[i];
         const double v = kite::get_user(p, info);
         if (info.kind == kite::Kind::integer && v == static_cast<double>(static_cast<long long>(v)))
-            d[py::str(info.name.data(), info.name.size())] = py::int_(static_cast<long long>(v));
+            d[names[i]] = py::int_(static_cast<long long>(v));
         else
-            d[py::str(info.name.data(), info.name.size())] = py::float_(v);
+            d[names[i]] = py::float_(v);
     }
     return d;
 }
@@ -182,7 +196,8 @@ std::optional<kite::OrbitSeed> read_seed(const std::optional<py::array_t<double,
     }
 }
 
-// One evaluation: (status, message, metrics, parameters, method, trace or None, seed or None).
+// One evaluation: (status, message, metrics, parameters, method, trace or None, seed or
+// None, seconds of the evaluation itself).
 py::tuple simulate(const std::optional<std::string>& file, const py::dict& values, const std::string& source,
                    const std::string& method_name, bool want_trace,
                    const std::optional<py::array_t<double, py::array::c_style | py::array::forcecast>>& warm) {
@@ -192,9 +207,12 @@ py::tuple simulate(const std::optional<std::string>& file, const py::dict& value
     std::vector<kite::TraceRow> trace;
     kite::OrbitSeed seed_out;
     kite::Result r;
+    double seconds = 0.0;
     {
         py::gil_scoped_release release;
+        const auto t0 = std::chrono::steady_clock::now();
         r = kite::simulate(p, method, want_trace ? &trace : nullptr, seed_in ? &*seed_in : nullptr, &seed_out);
+        seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     }
     py::object trace_obj = py::none();
     if (want_trace && kite::is_success(r.status)) trace_obj = trace_dict(trace);
@@ -206,7 +224,7 @@ py::tuple simulate(const std::optional<std::string>& file, const py::dict& value
         seed_obj = a;
     }
     return py::make_tuple(std::string(kite::status_name(r.status)), r.message, metrics_dict(r.metrics),
-                          params_dict(p), std::string(kite::method_name(method)), trace_obj, seed_obj);
+                          params_dict(p), std::string(kite::method_name(method)), trace_obj, seed_obj, seconds);
 }
 
 // For the benchmark: `reps` calls of kite::simulate in C++ on one design, each timed, in
@@ -219,7 +237,8 @@ std::vector<double> time_simulate(const std::optional<std::string>& file, const 
     py::gil_scoped_release release;
     for (int i = 0; i < reps; ++i) {
         const auto t0 = std::chrono::steady_clock::now();
-        const kite::Result r = kite::simulate(p, method);
+        kite::OrbitSeed seed;  // the call simulate() above makes
+        const kite::Result r = kite::simulate(p, method, nullptr, nullptr, &seed);
         out.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
         if (r.metrics.items().empty()) out.back() = -1.0;  // keeps the result alive
     }
