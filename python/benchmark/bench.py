@@ -55,19 +55,25 @@ def sweep_rate(kite, study, threads, blocks):
     doc = json.loads(pathlib.Path(study).read_text())
     n = len(kp.sweep(study, threads=threads))  # warm-up, and the number of points
     print(f"\nsweep {doc['name']} ({n} points, {threads} threads): points per second over {blocks} alternated runs")
-    cli_rate, py_rate = [], []
+    print("  whole: the process (kite sweep) or the call (kitepower.sweep), writing the grid;")
+    print("  engine: the grid's summary.seconds, the sweep engine's own wall time")
+    cli_rate, py_rate, cli_engine, py_engine = [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(blocks):
             out = os.path.join(tmp, "cli.json")
             t0 = time.perf_counter()
             subprocess.run([kite, "sweep", study, "--threads", str(threads), "--output", out, "--quiet"], check=True)
             cli_rate.append(n / (time.perf_counter() - t0))
+            cli_engine.append(n / json.loads(pathlib.Path(out).read_text())["summary"]["seconds"])
             t0 = time.perf_counter()
-            kp.sweep(study, threads=threads, output=os.path.join(tmp, "py.json"))
+            g = kp.sweep(study, threads=threads, output=os.path.join(tmp, "py.json"))
             py_rate.append(n / (time.perf_counter() - t0))
-    ratios = [p / c for p, c in zip(py_rate, cli_rate)]
-    print(f"kite sweep: {statistics.median(cli_rate):.0f} points/s; kitepower.sweep: {statistics.median(py_rate):.0f} "
-          f"points/s; ratio {statistics.median(ratios):.3f} (per run: " + " ".join(f"{r:.3f}" for r in ratios) + ")")
+            py_engine.append(n / g.summary["seconds"])
+    for what, c, p in (("whole", cli_rate, py_rate), ("engine", cli_engine, py_engine)):
+        ratios = [a / b for a, b in zip(p, c)]
+        print(f"{what:<7} kite sweep {statistics.median(c):6.0f} points/s, kitepower.sweep {statistics.median(p):6.0f} "
+              f"points/s, Python/kite {statistics.median(ratios):.3f} (per run: " +
+              " ".join(f"{r:.3f}" for r in ratios) + ")")
 
 
 def main():

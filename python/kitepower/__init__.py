@@ -118,17 +118,25 @@ class SimulationResult:
         Wall time of the evaluation itself (the C++ call, without the Python layer).
     """
 
-    __slots__ = ("status", "message", "metrics", "parameters", "method", "trace", "seed", "seconds")
+    __slots__ = ("status", "message", "metrics", "_params", "_dict", "method", "trace", "seed", "seconds")
 
-    def __init__(self, status, message, metrics, parameters, method, trace, seed, seconds):
+    def __init__(self, status, message, metrics, params, method, trace, seed, seconds):
         self.status = status
         self.message = message
         self.metrics = metrics
-        self.parameters = parameters
+        self._params = params
+        self._dict = None
         self.method = method
         self.trace = trace
         self.seed = seed
         self.seconds = seconds
+
+    @property
+    def parameters(self):
+        """Every parameter as evaluated, interface units (angles in degrees)."""
+        if self._dict is None:
+            self._dict = self._params.to_dict()
+        return self._dict
 
     @property
     def ok(self):

@@ -73,13 +73,20 @@ kite::Params read_params(const std::optional<std::string>& file, const py::dict&
         where = *file;
     }
     if (!values.empty()) {
-        nlohmann::json j = nlohmann::json::object();
+        // Known names with numbers take apply_json()'s own steps (find_param, then
+        // set_user with the value as a double); anything else goes through apply_json()
+        // itself, for its message.
         for (const auto& [k, v] : values) {
             if (!py::isinstance<py::str>(k))
                 throw InputError(source + ": parameter names are strings, got " + py::repr(k).cast<std::string>());
-            j[k.cast<std::string>()] = to_json_value(v);
+            const auto name = k.cast<std::string>();
+            const nlohmann::json value = to_json_value(v);
+            const kite::ParamInfo* info = kite::find_param(name);
+            if (info && value.is_number())
+                kite::set_user(p, *info, value.get<double>(), source);
+            else
+                kite::apply_json(p, nlohmann::json{{name, value}}, source);
         }
-        kite::apply_json(p, j, source);
         if (file) where += " with " + source;
     }
     kite::finalize(p, where);
@@ -223,8 +230,9 @@ py::tuple simulate(const std::optional<std::string>& file, const py::dict& value
         std::copy(arr.begin(), arr.end(), a.mutable_data());
         seed_obj = a;
     }
+    // The parameters go back as a Params object; the Python layer makes the dict when asked.
     return py::make_tuple(std::string(kite::status_name(r.status)), r.message, metrics_dict(r.metrics),
-                          params_dict(p), std::string(kite::method_name(method)), trace_obj, seed_obj, seconds);
+                          py::cast(p), std::string(kite::method_name(method)), trace_obj, seed_obj, seconds);
 }
 
 // For the benchmark: `reps` calls of kite::simulate in C++ on one design, each timed, in
@@ -399,6 +407,8 @@ PYBIND11_MODULE(_core, m) {
         "Bad input: an unknown name, a value out of range, a malformed study. The message is the one\n"
         "line the kite program prints: the source, the name, the value, what is allowed and close matches.";
     m.attr("__version__") = kite::kVersion;
+    py::class_<kite::Params>(m, "Params", "A design's parameters as the core holds them (kitepower.simulate's).")
+        .def("to_dict", &params_dict, "Every parameter by name, interface units (angles in degrees).");
     m.def("registry", &registry_list, "The parameter registry as a list of dicts.");
     m.def("baseline", [] {
         kite::Params p;
