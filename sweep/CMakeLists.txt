@@ -33,3 +33,10 @@ endif()
 target_compile_definitions(kite_sweep PRIVATE KITE_HAVE_MPI=$<BOOL:${KITE_HAVE_MPI}>)
 set(KITE_HAVE_MPI ${KITE_HAVE_MPI} PARENT_SCOPE)
 message(STATUS "kite sweep with MPI: ${KITE_HAVE_MPI}")
+
+# Installed as kitepower::sweep (find_package(kitepower)), position-independent like the core.
+set_target_properties(kite_sweep PROPERTIES EXPORT_NAME sweep POSITION_INDEPENDENT_CODE ON)
+set_property(TARGET kite_sweep PROPERTY INTERFACE_INCLUDE_DIRECTORIES
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+install(TARGETS kite_sweep EXPORT kitepowerTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/kite DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
