@@ -52,7 +52,8 @@ class Parameter(collections.namedtuple("Parameter", "name unit default min max m
     ``name`` (the paper's symbol), ``unit`` (as the interface takes it; angles in
     ``deg``), ``default`` (the paper's baseline), ``min`` and ``max`` with ``min_open``
     (True when ``min`` itself is not allowed), ``range`` (the same as text, e.g.
-    ``"(0, 1000]"``), ``kind`` (``"real"``, ``"angle"`` or ``"integer"``), ``group`` and
+    ``"(0, 1000]"``), ``kind`` (``"real"``, ``"angle"``, ``"integer"`` or ``"choice"``: one of
+    the names ``range`` lists, given as a string), ``group`` and
     ``description``.
     """
     __slots__ = ()

@@ -131,6 +131,8 @@ py::dict params_dict(const kite::Params& p) {
         const double v = kite::get_user(p, info);
         if (info.kind == kite::Kind::integer && v == static_cast<double>(static_cast<long long>(v)))
             d[names[i]] = py::int_(static_cast<long long>(v));
+        else if (info.kind == kite::Kind::choice)
+            d[names[i]] = kite::value_json(info, v).get<std::string>();  // the choice's name
         else
             d[names[i]] = py::float_(v);
     }
@@ -384,13 +386,18 @@ py::list registry_list() {
         const double v = kite::get_user(baseline, info);
         if (info.kind == kite::Kind::integer)
             d["default"] = py::int_(static_cast<long long>(v));
+        else if (info.kind == kite::Kind::choice)
+            d["default"] = kite::value_json(info, v).get<std::string>();
         else
             d["default"] = v;
         d["min"] = info.min;
         d["max"] = info.max;
         d["min_open"] = info.min_open;
         d["range"] = kite::range_text(info);
-        d["kind"] = info.kind == kite::Kind::angle ? "angle" : info.kind == kite::Kind::integer ? "integer" : "real";
+        d["kind"] = info.kind == kite::Kind::angle     ? "angle"
+                    : info.kind == kite::Kind::integer ? "integer"
+                    : info.kind == kite::Kind::choice  ? "choice"
+                                                       : "real";
         d["group"] = std::string(info.group);
         d["description"] = std::string(info.description);
         out.append(d);

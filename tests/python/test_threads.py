@@ -51,7 +51,8 @@ def test_sweep_in_a_thread_does_not_block_another():
 
 
 def test_simulate_in_a_thread_does_not_block_another():
-    out, gap, n = _gaps_while(lambda: kp.simulate(method="converged", WLOAD=100))
+    # The reference method at a quarter of its step: about 0.3 s of work on an idle core.
+    out, gap, n = _gaps_while(lambda: kp.simulate(method="converged", WLOAD=100, dt=0.0005))
     assert out["result"].ok
     assert out["seconds"] > 0.1, out
     assert gap < out["seconds"] / 4, (gap, out["seconds"], n)
