@@ -44,6 +44,7 @@ target_compile_options(kite_warnings INTERFACE
 add_subdirectory(core)
 add_subdirectory(sweep)
 add_subdirectory(optimize)
+add_subdirectory(site)
 add_subdirectory(studies)
 
 if(KITE_BUILD_TESTS)

@@ -106,19 +106,57 @@ void judge(const Study& s, Evaluation& e) {
     e.feasible = e.violation == 0.0;
 }
 
-// One evaluation under the batch failure policy: an exception is an internal_error.
-Evaluation evaluate_params(const Study& s, const Params& p, std::vector<double> x, const Evaluator& evaluate) {
-    Evaluation e;
-    e.x = std::move(x);
-    e.params = p;
-    PointResult r = evaluate_guarded([&] { return evaluate ? evaluate(p, s.method) : default_simulate(p, s.method); });
+// Fills `e` from an evaluation's outcome and judges it.
+void record(const Study& s, Evaluation& e, PointResult r) {
     if (r.code) e.status = *r.code;
     e.status_text = std::move(r.status);
     e.succeeded = r.ok;
     e.message = std::move(r.message);
     e.metrics = std::move(r.metrics);
     judge(s, e);
+}
+
+// One evaluation under the batch failure policy: an exception is an internal_error.
+Evaluation evaluate_params(const Study& s, const Params& p, std::vector<double> x, const Evaluator& evaluate) {
+    Evaluation e;
+    e.x = std::move(x);
+    e.params = p;
+    record(s, e, evaluate_guarded([&] { return evaluate ? evaluate(p, s.method) : default_simulate(p, s.method); }));
     return e;
+}
+
+// The same from the orbit `warm` (may be null), keeping the evaluation's own orbit.
+Evaluation evaluate_params(const Study& s, const Params& p, std::vector<double> x, const SeededEvaluator& evaluate,
+                           const OrbitSeed* warm) {
+    Evaluation e;
+    e.x = std::move(x);
+    e.params = p;
+    e.warm = warm && warm->valid();
+    OrbitSeed out;
+    record(s, e, evaluate_guarded([&] {
+        return evaluate ? evaluate(p, s.method, e.warm ? warm : nullptr, &out)
+                        : simulate(p, s.method, nullptr, e.warm ? warm : nullptr, &out);
+    }));
+    if (e.succeeded && out.valid()) e.seed = out;
+    return e;
+}
+
+// Orbits found before a run starts (a neighbouring step's optimum, the global phase's
+// evaluations): where in the normalised box, and the orbit.
+struct Archive {
+    std::vector<std::vector<double>> u;
+    std::vector<const OrbitSeed*> seed;
+    void add(std::vector<double> at, const OrbitSeed* orbit) {
+        if (!orbit || !orbit->valid()) return;
+        u.push_back(std::move(at));
+        seed.push_back(orbit);
+    }
+};
+
+double distance2(const std::vector<double>& a, const std::vector<double>& b) {
+    double d2 = 0.0;
+    for (std::size_t k = 0; k < a.size(); ++k) d2 += (a[k] - b[k]) * (a[k] - b[k]);
+    return d2;
 }
 
 // Progress shared by the parallel runs.
@@ -142,6 +180,8 @@ struct Run {
     const Study* study = nullptr;
     const Phase* phase = nullptr;
     const Evaluator* evaluate = nullptr;
+    const SeededEvaluator* seeded = nullptr;  // warm-started runs: the evaluator with seeds
+    const Archive* archive = nullptr;         // warm-started runs: orbits found before this run
     Shared* shared = nullptr;
     std::string phase_name;
     int start = 0;
@@ -161,13 +201,33 @@ struct Run {
             opt->force_stop();
             return nullptr;
         }
-        Evaluation e = evaluate_point(*study, to_x(*study, key), *evaluate);
+        Evaluation e = seeded ? evaluate_point(*study, to_x(*study, key), *seeded, nearest(key))
+                              : evaluate_point(*study, to_x(*study, key), *evaluate);
         e.phase = phase_name;
         e.start = start;
         history.push_back(std::move(e));
         seen.emplace(std::move(key), history.size() - 1);
         shared->report(history.back());
         return &history.back();
+    }
+
+    // The orbit found nearest to u in the normalised box, before this run or by it (ties go
+    // to the archive's first, then to the smallest u); null when none was found yet.
+    const OrbitSeed* nearest(const std::vector<double>& u) const {
+        const OrbitSeed* best = nullptr;
+        double best_d2 = 0.0;
+        const auto consider = [&](const std::vector<double>& at, const OrbitSeed* orbit) {
+            const double d2 = distance2(u, at);
+            if (!best || d2 < best_d2) {
+                best = orbit;
+                best_d2 = d2;
+            }
+        };
+        if (archive)
+            for (std::size_t i = 0; i < archive->u.size(); ++i) consider(archive->u[i], archive->seed[i]);
+        for (const auto& [at, index] : seen)
+            if (history[index].seed.valid()) consider(at, &history[index].seed);
+        return best;
     }
 
     double objective_value(const Evaluation& e) const {
@@ -258,13 +318,16 @@ nlopt::result run_nlopt(nlopt::opt& opt, std::vector<double>& u, std::uint64_t s
 }
 
 RunOutput run_phase(const Study& s, const Phase& ph, const std::string& name, int start, const std::vector<double>& x0,
-                    std::uint64_t seed, const Evaluator& evaluate, Shared& shared) {
+                    std::uint64_t seed, const Evaluator& evaluate, const SeededEvaluator* seeded,
+                    const Archive* archive, Shared& shared) {
     const unsigned n = static_cast<unsigned>(s.variables.size());
     nlopt::opt opt(static_cast<nlopt::algorithm>(ph.code), n);
     Run run;
     run.study = &s;
     run.phase = &ph;
     run.evaluate = &evaluate;
+    run.seeded = seeded;
+    run.archive = archive;
     run.shared = &shared;
     run.phase_name = name;
     run.start = start;
@@ -307,9 +370,13 @@ RunOutput run_phase(const Study& s, const Phase& ph, const std::string& name, in
 
 }  // namespace
 
-Evaluation evaluate_point(const Study& s, const std::vector<double>& x, const Evaluator& evaluate) {
-    Params p = s.base;
-    std::vector<double> used = x;
+namespace {
+
+// The design at x (clamped to the bounds, integers rounded, finalized) into `p` and `used`;
+// an invalid combination comes back as its evaluation.
+std::optional<Evaluation> prepare(const Study& s, const std::vector<double>& x, Params& p, std::vector<double>& used) {
+    p = s.base;
+    used = x;
     try {
         for (std::size_t i = 0; i < s.variables.size(); ++i) {
             const auto& v = s.variables[i];
@@ -327,7 +394,24 @@ Evaluation evaluate_point(const Study& s, const std::vector<double>& x, const Ev
         e.message = err.what();
         return e;
     }
+    return std::nullopt;
+}
+
+}  // namespace
+
+Evaluation evaluate_point(const Study& s, const std::vector<double>& x, const Evaluator& evaluate) {
+    Params p;
+    std::vector<double> used;
+    if (auto invalid = prepare(s, x, p, used)) return std::move(*invalid);
     return evaluate_params(s, p, used, evaluate);
+}
+
+Evaluation evaluate_point(const Study& s, const std::vector<double>& x, const SeededEvaluator& evaluate,
+                          const OrbitSeed* warm) {
+    Params p;
+    std::vector<double> used;
+    if (auto invalid = prepare(s, x, p, used)) return std::move(*invalid);
+    return evaluate_params(s, p, used, evaluate, warm);
 }
 
 // The global phase's best points that succeeded, best first, each at least
@@ -388,6 +472,12 @@ Outcome optimize(const Study& s, const RunOptions& options) {
     Shared shared;
     shared.options = &options;
     const Evaluator& evaluate = options.evaluate;
+    // Warm starts need seeds: a plain evaluator given alone runs cold.
+    const bool warm = s.warm_start && (options.evaluate_seeded || !options.evaluate);
+    const SeededEvaluator* seeded = warm ? &options.evaluate_seeded : nullptr;
+    Archive before;  // what the global phase starts with: the orbit handed in
+    if (warm && options.warm && options.warm_x.size() == s.variables.size())
+        before.add(to_u(s, options.warm_x), &*options.warm);
 
     Outcome out;
     std::vector<double> xb;
@@ -397,12 +487,18 @@ Outcome optimize(const Study& s, const RunOptions& options) {
 
     std::vector<std::vector<double>> chosen;
     if (s.global) {
-        RunOutput g = run_phase(s, *s.global, "global", 0, start_x(s), derive_seed(s.seed, 0), evaluate, shared);
+        RunOutput g = run_phase(s, *s.global, "global", 0, start_x(s), derive_seed(s.seed, 0), evaluate, seeded,
+                                &before, shared);
         if (g.error) std::rethrow_exception(g.error);
         chosen = distinct_best(s, g.history);
         out.history = std::move(g.history);
         out.phases.push_back(std::move(g.report));
     }
+    // The local starts begin with the global phase's orbits too (out.history does not
+    // change while they run).
+    Archive after = before;
+    if (warm)
+        for (const auto& e : out.history) after.add(to_u(s, e.x), &e.seed);
     if (s.local) {
         const std::vector<std::vector<double>> x0 = local_starts(s, chosen);
         // Pre-sized results; each start writes only its own slot, so any thread count gives
@@ -411,7 +507,7 @@ Outcome optimize(const Study& s, const RunOptions& options) {
         for_each_slot(runs.size(), options.threads, [&](std::size_t k) {
             const int start = static_cast<int>(k);
             runs[k] = run_phase(s, *s.local, "local", start, x0[k], derive_seed(s.seed, static_cast<std::uint64_t>(k) + 1),
-                                evaluate, shared);
+                                evaluate, seeded, &after, shared);
         });
         for (auto& r : runs)
             if (r.error) std::rethrow_exception(r.error);
@@ -433,6 +529,7 @@ std::vector<StepOutcome> run_continuation(const Study& study, const RunOptions& 
     }
     const Continuation& c = *study.continuation;
     std::optional<std::vector<double>> warm;
+    RunOptions step_options = options;
     for (std::size_t i = 0; i < c.values.size(); ++i) {
         Study st = study;
         st.continuation.reset();
@@ -441,8 +538,15 @@ std::vector<StepOutcome> run_continuation(const Study& study, const RunOptions& 
         finalize(st.base, where);
         if (warm)
             for (std::size_t k = 0; k < st.variables.size(); ++k) st.variables[k].start = (*warm)[k];
-        StepOutcome step{c.values[i], optimize(st, options)};
-        if (step.outcome.best) warm = step.outcome.history[*step.outcome.best].x;
+        StepOutcome step{c.values[i], optimize(st, step_options)};
+        if (step.outcome.best) {
+            const Evaluation& b = step.outcome.history[*step.outcome.best];
+            warm = b.x;
+            if (b.seed.valid()) {  // warm-started studies: the next step starts near this orbit
+                step_options.warm = b.seed;
+                step_options.warm_x = b.x;
+            }
+        }
         steps.push_back(std::move(step));
     }
     return steps;

@@ -216,7 +216,7 @@ Study parse_study(const json& j, std::string_view source, const std::string& bas
     const Where top{std::string(source)};
     reader::object(j, top, "a JSON object (an optimisation study)");
     reader::only_keys(j, top, {"description", "base", "method", "variables", "objective", "constraints", "global",
-                               "local", "starts", "seed", "continuation"});
+                               "local", "starts", "seed", "continuation", "warm_start"});
     Study s;
     s.source = j;
     s.file = std::string(source);
@@ -230,6 +230,7 @@ Study parse_study(const json& j, std::string_view source, const std::string& bas
     read_phases(s, j, top);
     if (j.contains("seed"))
         s.seed = static_cast<std::uint64_t>(reader::integer_in(j["seed"], top.at("seed"), 0, 4294967295LL));
+    if (j.contains("warm_start")) s.warm_start = reader::boolean(j["warm_start"], top.at("warm_start"));
     // The base design itself must be a valid one (the variables then move within it).
     finalize(s.base, s.file + ": base");
     return s;

@@ -36,6 +36,9 @@ Command add_sweep(CLI::App& parent);
 Command add_optimize(CLI::App& parent);
 // `kite bench` and its nested benchmarks (`kite bench orbit`, `kite bench sweep`).
 Command add_bench(CLI::App& parent);
+// `kite power-curve` and `kite aep` (power curves and annual energy).
+Command add_power_curve(CLI::App& parent);
+Command add_aep(CLI::App& parent);
 
 // --threads N: worker threads, 0 (the default) one per core, at most 1024.
 inline CLI::Option* add_threads_option(CLI::App& app, int& threads, const std::string& what = "") {

@@ -112,7 +112,7 @@ int run(int argc, char** argv) {
     app.require_subcommand(1);
 
     const std::vector<Command> commands{add_simulate(app), add_sweep(app), add_optimize(app), add_params(app),
-                                        add_bench(app)};
+                                        add_bench(app), add_power_curve(app), add_aep(app)};
     std::vector<std::string> names;
     for (const auto& c : commands) names.push_back(c.app->get_name());
 

@@ -19,15 +19,18 @@ std::string csv_quote(const std::string& s) {
     return out + "\"";
 }
 
-void csv_header(std::ostream& out, const std::vector<const ParamInfo*>& varying) {
+void csv_header(std::ostream& out, const std::vector<const ParamInfo*>& varying,
+                const std::vector<std::string>& extra = {}) {
     out << "index";
     for (const auto* p : varying) out << ',' << p->name;
     out << ",status";
     for (const auto m : metric_names()) out << ',' << m;
+    for (const auto& m : extra) out << ',' << m;
     out << ",message\n";
 }
 
-void csv_row(std::ostream& out, const std::vector<const ParamInfo*>& varying, const GridPoint& g) {
+void csv_row(std::ostream& out, const std::vector<const ParamInfo*>& varying, const GridPoint& g,
+             const std::vector<std::string>& extra = {}) {
     const Json& r = g.result;
     out << g.index;
     for (const auto* p : varying) out << ',' << value_json(*p, get_user(g.params, *p)).dump();
@@ -36,6 +39,10 @@ void csv_row(std::ostream& out, const std::vector<const ParamInfo*>& varying, co
     for (const auto name : metric_names()) {
         out << ',';
         if (const auto it = m.find(std::string(name)); it != m.end()) out << it->dump();
+    }
+    for (const auto& name : extra) {
+        out << ',';
+        if (const auto it = m.find(name); it != m.end()) out << it->dump();
     }
     out << ',' << (r.contains("message") ? csv_quote(r.at("message").get<std::string>()) : "") << '\n';
 }
@@ -83,6 +90,14 @@ std::string grid_csv(const std::vector<const ParamInfo*>& varying, const std::ve
     std::ostringstream out;
     csv_header(out, varying);
     for (const auto& g : points) csv_row(out, varying, g);
+    return out.str();
+}
+
+std::string grid_csv(const std::vector<const ParamInfo*>& varying, const std::vector<GridPoint>& points,
+                     const std::vector<std::string>& extra) {
+    std::ostringstream out;
+    csv_header(out, varying, extra);
+    for (const auto& g : points) csv_row(out, varying, g, extra);
     return out.str();
 }
 

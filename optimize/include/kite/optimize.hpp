@@ -84,6 +84,11 @@ struct Study {
     int starts = 1;
     std::uint64_t seed = 0;
     std::optional<Continuation> continuation;
+    // The study's "warm_start" (default false): each evaluation starts from the orbit of the
+    // nearest evaluation (in the normalised box) that found one earlier in its run. It changes
+    // the cost, and the evaluations by up to the orbit tolerance, so an optimisation's path
+    // can move; off by default so that existing studies keep their outcome to the bit.
+    bool warm_start = false;
 };
 
 // The objectives a study may maximise. Both are non-negative, so every infeasible point can
@@ -103,6 +108,10 @@ Study load_study(const std::string& path);
 
 // Parameters in, result out. Default: kite::simulate.
 using Evaluator = std::function<Result(const Params&, Method)>;
+// The same with a warm start: `warm` (may be null) is the orbit to start from, and `out`
+// receives the evaluation's own orbit (left empty when it has none). Default: kite::simulate
+// with its seed arguments.
+using SeededEvaluator = std::function<Result(const Params&, Method, const OrbitSeed* warm, OrbitSeed* out)>;
 
 struct Evaluation {
     std::vector<double> x;          // decision variables, interface units, study order
@@ -117,6 +126,8 @@ struct Evaluation {
     double violation = 0.0;         // sum of constraint excesses (scale units) when it succeeded
     std::string phase;              // "global", "local", "baseline"
     int start = 0;                  // local start index
+    OrbitSeed seed;                 // warm-started studies: the evaluation's orbit (empty when none)
+    bool warm = false;              // it started from another evaluation's orbit
 };
 
 struct PhaseReport {
@@ -144,6 +155,14 @@ struct RunOptions {
     // Called after each evaluation (serialised), with the evaluations so far in this run
     // and the best feasible objective so far. For progress display only.
     std::function<void(int, std::optional<double>)> progress;
+    // For warm-started studies (Study::warm_start): the evaluator with seeds. When empty,
+    // `evaluate` (if set) runs without seeds, otherwise kite::simulate with them.
+    SeededEvaluator evaluate_seeded;
+    // Warm-started studies: an orbit already found elsewhere (a neighbouring study's optimum,
+    // say) at the decision variables `warm_x`, the first candidate of every run's nearest-
+    // orbit search.
+    std::optional<OrbitSeed> warm;
+    std::vector<double> warm_x;
 };
 
 // Runs one optimisation of `study` (its continuation, if any, is ignored). An exception
@@ -166,6 +185,10 @@ std::vector<StepOutcome> run_continuation(const Study& study, const RunOptions& 
 // back with status_text "invalid_parameters", an evaluator that throws with
 // "internal_error"; both count as infeasible.
 Evaluation evaluate_point(const Study& study, const std::vector<double>& x, const Evaluator& evaluate = {});
+// The same started from the orbit `warm` (may be null), keeping the evaluation's own orbit
+// in Evaluation::seed. An empty `evaluate` is kite::simulate.
+Evaluation evaluate_point(const Study& study, const std::vector<double>& x, const SeededEvaluator& evaluate,
+                          const OrbitSeed* warm);
 
 // The output document of `kite optimize` for a study without continuation: {"kite_version",
 // "study", "best", "result", "evaluations", "seconds", "baseline", "phases", "history"}.

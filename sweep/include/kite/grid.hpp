@@ -34,6 +34,10 @@ nlohmann::ordered_json grid_json(const nlohmann::ordered_json& study, const std:
                                  std::size_t total, double seconds);
 // The same points as CSV, with a column for each of `varying`.
 std::string grid_csv(const std::vector<const ParamInfo*>& varying, const std::vector<GridPoint>& points);
+// The same with `extra` columns after the metrics: keys of each point's "metrics" that are
+// not the core's (an optimised power curve's electrical power, say), empty when absent.
+std::string grid_csv(const std::vector<const ParamInfo*>& varying, const std::vector<GridPoint>& points,
+                     const std::vector<std::string>& extra);
 
 // The CSV path beside an output file: x.json -> x.csv, otherwise x + ".csv".
 std::string csv_path(const std::string& output);
