@@ -162,15 +162,25 @@ TEST_CASE("A histogram is a piecewise-constant density, integrated exactly", "[s
 TEST_CASE("The distribution is carried to the curve's reference height through the wind profile", "[site][aep]") {
     Params p;
     finalize(p);
+    Params logp = p;
+    set_user(logp, "wind_profile", 1.0, "test");  // logarithmic
+    set_user(logp, "z_rough", 0.1, "test");
+    Params flat = p;
+    set_user(flat, "wind_profile", 2.0, "test");  // uniform
     CHECK(site::carry_factor(p, p.z0) == 1.0);
+    CHECK(site::carry_factor(logp, p.z0) == Approx(1.0).epsilon(1e-15));
     // Every profile is linear in V0: the factor is the ratio of the profile's speeds.
     for (const double H : {2.0, 30.0, 80.0}) {
+        INFO("H = " << H);
         const double c = site::carry_factor(p, H);
         CHECK(c == Approx(std::pow(p.z0 / H, 1.0 / 7.0)).epsilon(1e-15));
+        CHECK(site::carry_factor(logp, H) == Approx(std::log(p.z0 / 0.1) / std::log(H / 0.1)).epsilon(1e-14));
+        CHECK(site::carry_factor(flat, H) == 1.0);
         const site::Distribution d = site::rayleigh(6.0, "test").scaled(c);
         CHECK(d.mean() == Approx(6.0 * c).epsilon(1e-14));
         CHECK(d.k == 2.0);
     }
+    CHECK_THAT(error_of([&] { site::carry_factor(logp, 0.05); }), Catch::Contains("--height 0.05") && Catch::Contains("z_rough"));
 }
 
 TEST_CASE("Bad AEP input names the culprit", "[site][aep]") {

@@ -3,6 +3,7 @@
 #include "kite/aep.hpp"
 
 #include "kite/io.hpp"
+#include "kite/wind.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -188,8 +189,12 @@ Curve curve_from_grid(const nlohmann::json& g, const std::string& source) {
         if (i == 0) {
             apply_json(c.params, p["parameters"], where + ".parameters");
             finalize(c.params, where + ".parameters");
-        } else if (p["parameters"].contains("z0") && p["parameters"]["z0"] != points[0]["parameters"]["z0"]) {
-            fail(where + ": parameters.z0 differs from points[0]'s; a curve has one reference height");
+        } else {
+            for (const char* name : {"z0", "wind_profile", "wind_exponent", "z_rough"})
+                if (p["parameters"].contains(name) != points[0]["parameters"].contains(name) ||
+                    (p["parameters"].contains(name) && p["parameters"][name] != points[0]["parameters"][name]))
+                    fail(where + ": parameters." + name + " differs from points[0]'s; a curve has one wind profile "
+                                 "and reference height");
         }
         speed.push_back(p["parameters"]["V0"].get<double>());
         std::optional<double> w;
@@ -374,8 +379,11 @@ Distribution histogram_from_csv(const std::string& text, const std::string& sour
 }
 
 double carry_factor(const Params& p, double height) {
-    // The profile of Eq. 2, V(z) = V0 (z / z0)^(1/7).
-    return std::pow(p.z0 / height, 1.0 / 7.0);
+    const double at_height = wind_factor(p, height);
+    if (!(at_height > 0.0))
+        fail("--height " + num(height) + ": the curve's wind profile has no wind there (at or below the ground, or for "
+             "the log law at or below z_rough = " + num(p.z_rough) + " m); allowed: a height where it blows");
+    return wind_factor(p, p.z0) / at_height;
 }
 
 Aep annual_energy(const Curve& c, const Distribution& d, std::optional<double> rated) {
