@@ -139,3 +139,16 @@ reproduce-optimize: build
 
 clean:
 	rm -rf $(BUILD_DIR) build-asan build-fuzz
+
+# The optimal power curve of studies/site (four settings re-optimised at each wind speed
+# within real-hardware limits; docs/power-curves.md) and its annual energy at a class-4
+# site (Rayleigh, mean 6 m/s at 10 m) into results/site/, with its figures.
+SITE_RESULTS ?= results/site
+.PHONY: reproduce-site
+reproduce: reproduce-site
+reproduce-site: check-python build
+	@mkdir -p $(SITE_RESULTS)
+	$(KITE) power-curve studies/site/site_power_curve.json --output $(SITE_RESULTS)/site_power_curve.json
+	$(KITE) aep $(SITE_RESULTS)/site_power_curve.json --rayleigh mean=6 --height 10 --output $(SITE_RESULTS)/aep.json
+	$(PYTHON) studies/plot.py --site $(SITE_RESULTS)
+	@echo "Wrote $(SITE_RESULTS)/site_power_curve.json (grid), site_power_curve.csv, aep.json and the figures"

@@ -12,6 +12,13 @@ the paper states (docs/validation.md, "What the paper reports") beside the proje
 A figure whose input file is missing is skipped with a note on stderr; the script exits
 with status 1 if any was skipped, so `make reproduce` cannot pass silently without them.
 Needs Python 3 with matplotlib (Debian: python3-matplotlib, for /usr/bin/python3).
+
+        plot.py --site RESULTS_DIR
+
+draws an optimal power curve and its annual energy instead, from RESULTS_DIR/
+site_power_curve.json (`kite power-curve`) and RESULTS_DIR/aep.json (`kite aep`):
+site_power_curve.png (electrical and mechanical power), site_settings.png (cp and the
+optimal settings) and site_energy.png (the energy and the hours per wind-speed bin).
 """
 
 import csv
@@ -446,7 +453,68 @@ def summary(results):
     print("plot.py: wrote " + path)
 
 
+def site_figures(results):
+    """The power curve, cp and the settings against wind speed, and the energy per bin."""
+    grid = load_grid(results, "site_power_curve")
+    path = os.path.join(results, "aep.json")
+    aep = None
+    if os.path.exists(path):
+        with open(path) as f:
+            aep = json.load(f)
+    else:
+        missing.append(path)
+        print("plot.py: " + path + " is missing; its figure is skipped", file=sys.stderr)
+    if grid is not None:
+        pts = good_points(grid)
+        v = [p["parameters"]["V0"] for p in pts]
+        pc = grid["power_curve"]
+        fig, ax = plt.subplots(figsize=(6.5, 4.2))
+        ax.plot(v, metric(pts, "power_W"), "o-", ms=3, label="mechanical (shaft)")
+        ax.plot(v, metric(pts, "power_electrical_W"), "s-", ms=3,
+                label="electrical (efficiency %g)" % pc["efficiency"])
+        for at, name in ((pc["cut_in_mps"], "cut-in"), (pc["cut_out_mps"], "cut-out")):
+            if at is not None:
+                ax.axvline(at, color="0.6", ls=":")
+                ax.text(at, ax.get_ylim()[1] * 0.95, " " + name, fontsize=8, color="0.4")
+        ax.set_xlabel(r"wind speed $V_0$ at $z_0$ (m/s)")
+        ax.set_ylabel("mean cycle power (W)")
+        ax.set_title("optimal power curve: " + grid["study"].get("name", ""))
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        save(fig, results, "site_power_curve")
+
+        names = [x["name"] for x in grid["study"]["variables"]]
+        fig, axes = plt.subplots(1, len(names) + 1, figsize=(3.2 * (len(names) + 1), 3.4), squeeze=False)
+        axes[0][0].plot(v, metric(pts, "cp"), "o-", ms=3)
+        axes[0][0].set_ylabel(r"$C_p$")
+        for ax, name in zip(axes[0][1:], names):
+            ax.plot(v, [p["parameters"][name] for p in pts], "o-", ms=3)
+            ax.set_ylabel(name)
+        for ax in axes[0]:
+            ax.set_xlabel(r"$V_0$ (m/s)")
+            ax.grid(alpha=0.3)
+        save(fig, results, "site_settings")
+    if aep is not None:
+        bins = aep["bins"]
+        mid = [0.5 * (b["from_mps"] + b["to_mps"]) for b in bins]
+        width = [0.9 * (b["to_mps"] - b["from_mps"]) for b in bins]
+        fig, ax = plt.subplots(figsize=(6.5, 4.2))
+        ax.bar(mid, [1000.0 * b["energy_MWh"] for b in bins], width=width, color="tab:blue", alpha=0.8)
+        ax.set_xlabel(r"wind speed at $z_0$ (m/s)")
+        ax.set_ylabel("energy per bin (kWh a year)", color="tab:blue")
+        twin = ax.twinx()
+        twin.plot(mid, [b["hours"] for b in bins], "o-", ms=3, color="tab:orange")
+        twin.set_ylabel("hours a year in the bin", color="tab:orange")
+        ax.set_title("%s: %.3g MWh a year, capacity factor %.3f" % (
+            aep["distribution"]["given"], aep["aep_MWh"], aep["capacity_factor"]))
+        ax.grid(alpha=0.3)
+        save(fig, results, "site_energy")
+    return 1 if missing else 0
+
+
 def main(argv):
+    if len(argv) == 3 and argv[1] == "--site":
+        return site_figures(argv[2])
     if len(argv) != 2 or argv[1].startswith("-"):
         print(__doc__.strip(), file=sys.stderr)
         return 2
