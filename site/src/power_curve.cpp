@@ -138,6 +138,59 @@ void explain(const opt::Study& s, SpeedOutcome& so) {
                  std::to_string(history.size()) + " evaluations " + common + (example.empty() ? "" : " (" + example + ")");
 }
 
+// Feasible evaluations tried by confirm(), best first, before a speed is given up.
+constexpr int kConfirmTries = 8;
+
+// Warm starts find orbits that a start from rest may not reach (the start-up transient of
+// a design tuned for a strong wind can throw the arm past vertical). The design reported
+// is the best feasible one whose cold evaluation is feasible with the same objective to
+// 1e-6, and its metrics are the cold ones: what `kite simulate` gives for its parameters.
+void confirm(const opt::Study& st, SpeedOutcome& so, const PowerCurveOptions& options) {
+    const auto& history = so.outcome.history;
+    std::vector<std::size_t> order;
+    for (std::size_t i = 0; i < history.size(); ++i)
+        if (history[i].feasible) order.push_back(i);
+    std::stable_sort(order.begin(), order.end(),
+                     [&](std::size_t a, std::size_t b) { return *history[a].objective > *history[b].objective; });
+    const opt::Evaluation* first_failure = nullptr;
+    opt::Evaluation failed;
+    int tries = 0;
+    for (const std::size_t i : order) {
+        if (tries++ >= kConfirmTries) break;
+        const opt::Evaluation& e = history[i];
+        if (!st.warm_start || !e.warm) {  // evaluated cold already
+            so.reported = e;
+            so.outcome.best = i;
+            break;
+        }
+        opt::Evaluation cold = opt::evaluate_point(st, e.x, options.evaluate);
+        if (cold.feasible && std::abs(*cold.objective - *e.objective) <= 1e-6 * std::abs(*e.objective)) {
+            cold.phase = e.phase;
+            cold.start = e.start;
+            so.reported = std::move(cold);
+            so.outcome.best = i;
+            break;
+        }
+        if (!first_failure) {
+            failed = std::move(cold);
+            first_failure = &e;
+        }
+    }
+    if (!first_failure) return;
+    const std::string why = failed.succeeded ? (failed.feasible ? "another orbit" : "an infeasible orbit")
+                                             : failed.status_text + (failed.message.empty() ? "" : ": " + failed.message);
+    const std::string what = "the best design found from a neighbouring orbit (" + variables_text(st, first_failure->x) +
+                             ", " + st.objective + " " + num(*first_failure->objective, 6) +
+                             ") is not reached from the initial state (a cold start gives " + why + ")";
+    if (so.reported) {
+        so.message = what + "; reported: the best that is";
+    } else {
+        so.outcome.best.reset();
+        so.status = failed.succeeded ? "infeasible" : failed.status_text;
+        so.message = what + (static_cast<int>(order.size()) > kConfirmTries ? "; nor are the next ones" : "");
+    }
+}
+
 // The optimisation at speed i, from the neighbour's optimum `from` (null: from the study's
 // start, with its global phase).
 SpeedOutcome optimise_at(const PowerCurveStudy& pc, std::size_t i, const SpeedOutcome* from,
@@ -152,7 +205,7 @@ SpeedOutcome optimise_at(const PowerCurveStudy& pc, std::size_t i, const SpeedOu
     SpeedOutcome so;
     so.wind_speed = pc.wind_speeds[i];
     if (from) {
-        const opt::Evaluation& b = from->outcome.history[*from->outcome.best];
+        const opt::Evaluation& b = from->outcome.history[*from->outcome.best];  // its orbit is the warm one's
         for (std::size_t k = 0; k < st.variables.size(); ++k) st.variables[k].start = b.x[k];
         if (st.local) {  // the neighbour's optimum replaces the global search and the other starts
             st.global.reset();
@@ -165,11 +218,11 @@ SpeedOutcome optimise_at(const PowerCurveStudy& pc, std::size_t i, const SpeedOu
         so.warm = true;
     }
     so.outcome = opt::optimize(st, run);
-    if (so.outcome.best) {
-        so.status = so.outcome.history[*so.outcome.best].status_text;
-    } else {
+    if (so.outcome.best) confirm(st, so, options);
+    if (so.reported)
+        so.status = so.reported->status_text;
+    else if (so.status.empty())
         explain(st, so);
-    }
     return so;
 }
 
@@ -280,8 +333,8 @@ std::vector<GridPoint> points_of(const PowerCurveStudy& pc, const PowerCurve& cu
         json r;
         r["status"] = s.status;
         if (!s.message.empty()) r["message"] = s.message;
-        if (s.outcome.best) {
-            const opt::Evaluation& b = s.outcome.history[*s.outcome.best];
+        if (s.reported) {
+            const opt::Evaluation& b = *s.reported;
             p = b.params;
             json m = b.metrics.to_json();
             if (const auto power = b.metrics.get("power_W")) m[kElectrical] = pc.efficiency * *power;
@@ -314,8 +367,8 @@ json power_curve_json(const PowerCurveStudy& pc, const PowerCurve& curve) {
         evaluations += s.outcome.history.size();
         for (const auto& e : s.outcome.history)
             if (const auto r = e.metrics.get("rhs_evaluations")) rhs += *r;
-        if (!s.outcome.best) continue;
-        const auto p = s.outcome.history[*s.outcome.best].metrics.get("power_W");
+        if (!s.reported) continue;
+        const auto p = s.reported->metrics.get("power_W");
         if (p && (!max_power || *p > *max_power)) {
             max_power = p;
             at = s.wind_speed;

@@ -42,6 +42,9 @@ struct SpeedOutcome {
     double wind_speed = 0.0;  // V0, m/s
     opt::Outcome outcome;
     bool warm = false;        // started from a neighbour's optimum
+    // The design reported: the best feasible evaluation that a cold start (from the initial
+    // state, as `kite simulate` runs it) reproduces, evaluated cold. Empty when none is.
+    std::optional<opt::Evaluation> reported;
     // "converged" (or the method's success status) for a feasible optimum; otherwise why
     // there is none: "infeasible" (designs oscillate, none within the constraints) or the
     // failure status of the evaluations (no_oscillation, ...). `message` says more.
