@@ -113,7 +113,8 @@ int run(int argc, char** argv) {
 
     const std::vector<Command> commands{add_simulate(app), add_sweep(app), add_optimize(app), add_params(app),
                                         add_bench(app), add_transient(app),
-                                        add_merge(app), add_sensitivity(app)};
+                                        add_merge(app), add_sensitivity(app),
+                                        add_power_curve(app), add_aep(app)};
     std::vector<std::string> names;
     for (const auto& c : commands) names.push_back(c.app->get_name());
 

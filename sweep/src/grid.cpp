@@ -22,8 +22,10 @@ std::string csv_quote(const std::string& s) {
 
 // The metric columns: every metric a successful evaluation reports, in output order, then
 // any other metric the points carry (a transient's, say), in the order they first appear.
-std::vector<std::string> metric_columns(const std::vector<GridPoint>& points) {
+std::vector<std::string> metric_columns(const std::vector<GridPoint>& points, const std::vector<std::string>& extra = {}) {
     std::vector<std::string> cols(metric_names().begin(), metric_names().end());
+    for (const auto& k : extra)
+        if (std::find(cols.begin(), cols.end(), k) == cols.end()) cols.push_back(k);
     for (const auto& g : points)
         for (const auto& [k, v] : g.result.at("metrics").items())
             if (std::find(cols.begin(), cols.end(), k) == cols.end()) cols.push_back(k);
@@ -94,6 +96,15 @@ Json grid_json(const Json& study, const std::vector<GridPoint>& points, std::siz
 std::string grid_csv(const std::vector<const ParamInfo*>& varying, const std::vector<GridPoint>& points) {
     std::ostringstream out;
     const auto cols = metric_columns(points);
+    csv_header(out, varying, cols);
+    for (const auto& g : points) csv_row(out, varying, cols, g);
+    return out.str();
+}
+
+std::string grid_csv(const std::vector<const ParamInfo*>& varying, const std::vector<GridPoint>& points,
+                     const std::vector<std::string>& extra) {
+    std::ostringstream out;
+    const auto cols = metric_columns(points, extra);
     csv_header(out, varying, cols);
     for (const auto& g : points) csv_row(out, varying, cols, g);
     return out.str();

@@ -35,6 +35,10 @@ nlohmann::ordered_json grid_json(const nlohmann::ordered_json& study, const std:
                                  std::size_t total, double seconds);
 // The same points as CSV, with a column for each of `varying`.
 std::string grid_csv(const std::vector<const ParamInfo*>& varying, const std::vector<GridPoint>& points);
+// The same with the `extra` columns right after the core's metrics, whether or not a point
+// has them (an optimised power curve's electrical power, say), then any other metric.
+std::string grid_csv(const std::vector<const ParamInfo*>& varying, const std::vector<GridPoint>& points,
+                     const std::vector<std::string>& extra);
 
 // The CSV path beside an output file: x.json -> x.csv, otherwise x + ".csv".
 std::string csv_path(const std::string& output);
