@@ -141,6 +141,19 @@ reproduce-optimize: build
 	  --grid $(OPT_RESULTS)/power_curve.json
 	@echo "Wrote $(OPT_RESULTS)/best_load.json, design_v6.json, power_curve.json (grid), power_curve.csv, power_curve_outcome.json"
 
+# The baseline through gusts (studies/transient; docs/methods.md, "Transients") into
+# results/transient/: the gust-amplitude study as a result grid, the record of the largest
+# of its gusts with its trace, and their figures. A few seconds.
+TRANSIENT_RESULTS ?= results/transient
+.PHONY: reproduce-transient
+reproduce: reproduce-transient
+reproduce-transient: check-python build
+	@mkdir -p $(TRANSIENT_RESULTS)
+	$(KITE) sweep studies/transient/gust_amplitude.json --output $(TRANSIENT_RESULTS)/gust_amplitude.json --quiet
+	$(KITE) transient studies/paper/baseline.json --gust 4,10,2 --output $(TRANSIENT_RESULTS)/gust.json \
+	  --trace $(TRANSIENT_RESULTS)/gust_trace.csv --quiet
+	$(PYTHON) studies/plot_transient.py $(TRANSIENT_RESULTS)
+
 # Installs the kite program, the libraries with their headers and CMake package, and the
 # Python package kitepower under PREFIX (README.md, "Install into a prefix").
 PREFIX ?= /usr/local
