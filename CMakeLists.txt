@@ -55,7 +55,6 @@ target_compile_options(kite_warnings INTERFACE
 add_subdirectory(core)
 add_subdirectory(sweep)
 add_subdirectory(optimize)
-add_subdirectory(site)
 add_subdirectory(studies)
 if(KITE_PYTHON)
   add_subdirectory(python)

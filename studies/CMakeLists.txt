@@ -12,5 +12,5 @@ add_executable(kite
   cli/sensitivity_cmd.cpp
   cli/power_curve_cmd.cpp
   cli/aep_cmd.cpp)
-target_link_libraries(kite PRIVATE kite::core kite::sweep kite::optimize kite::site CLI11::CLI11 OpenMP::OpenMP_CXX kite::warnings)
+target_link_libraries(kite PRIVATE kite::core kite::sweep kite::optimize CLI11::CLI11 OpenMP::OpenMP_CXX kite::warnings)
 set_target_properties(kite PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -20,7 +20,7 @@ add_executable(kite_tests
   test_scale.cpp
   test_site.cpp
   test_site_cli.cpp)
-target_link_libraries(kite_tests PRIVATE kite_test_main kite::core kite::sweep kite::optimize kite::site Catch2::Catch2
+target_link_libraries(kite_tests PRIVATE kite_test_main kite::core kite::sweep kite::optimize Catch2::Catch2
   kite::warnings)
 target_compile_definitions(kite_tests PRIVATE
   KITE_EXE="$<TARGET_FILE:kite>"

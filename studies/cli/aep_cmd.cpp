@@ -1,5 +1,5 @@
 // `kite aep`: the annual energy of a power curve under a wind-speed distribution, exactly
-// integrated (site/include/kite/aep.hpp), as JSON.
+// integrated (optimize/include/kite/aep.hpp), as JSON.
 #include "command.hpp"
 
 #include "kite/aep.hpp"
