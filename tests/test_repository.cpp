@@ -141,7 +141,7 @@ TEST_CASE("The README's tour runs as written", "[repository][tour]") {
     const std::vector<std::string> commands = tour_commands();
     REQUIRE(commands.size() >= 4);
     const std::string kite = "kite ";
-    const std::string plot = "/usr/bin/python3 studies/plot.py";
+    const std::string plot = "/usr/bin/python3 studies/plot";  // plot.py, plot_transient.py
     // Each line is one command: no pipes, redirections, variables or command lists.
     for (const auto& c : commands) {
         INFO(c);
