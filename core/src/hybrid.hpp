@@ -86,9 +86,20 @@ struct Sensitivities {
     Row dt_min;
 };
 
-class KiteSystem {
+// The wind the system sees: steady (V0, the paper's; every method but transients), or
+// varying in time (a WindHistory, kite transient). The choice is a template argument so
+// that the steady right-hand side carries no test for a wind it never has.
+struct SteadyWind {
+    static constexpr bool kVarying = false;
+};
+struct VaryingWind {
+    static constexpr bool kVarying = true;
+};
+
+template <class Wind>
+class KiteSystemT {
 public:
-    explicit KiteSystem(const Model& m) : m_(m) {}
+    explicit KiteSystemT(const Model& m) : m_(m) {}
     const Model& model() const { return m_; }
 
     // Right-hand sides evaluated (every stage, rejected steps, event location and
@@ -101,16 +112,16 @@ public:
     // model.hpp's evaluate, counted; `s` is the time since the shift started.
     Aux rhs(const Mode& md, double s, const State& x, State& dx) const {
         ++rhs_evaluations;
-        if (wind_) [[unlikely]]
-            return in_wind(md, s, x, angles(m_, x[TH], x[PHI]), dx);
-        return evaluate(m_, md, s, x, dx);
+        if constexpr (Wind::kVarying) return in_wind(md, s, x, angles(m_, x[TH], x[PHI]), dx);
+        else return evaluate(m_, md, s, x, dx);
     }
 
-    // A reference wind that varies in time (a transient, transient.hpp): the wind at the
-    // kite is scaled by V0(t) / V0, with t = the shift's start + s on the stepper's clock.
-    // Its segments' ends are stop times (clip_to_stop); where it jumps (a step) the caller
-    // stops there, moves `after_jump` on and refreshes the point.
+    // With VaryingWind, the reference wind in time (a transient, transient.hpp): the wind
+    // at the kite is scaled by V0(t) / V0, with t = the shift's start + s on the stepper's
+    // clock. Its segments' ends are stop times (clip_to_stop); where it jumps (a step) the
+    // caller stops there, moves `after_jump` on and refreshes the point.
     void set_wind(const WindHistory* w) {
+        static_assert(Wind::kVarying, "a time-varying wind needs KiteSystemT<VaryingWind>");
         wind_ = w;
         inv_V0_ = 1.0 / m_.p.V0;
     }
@@ -140,9 +151,8 @@ public:
     }
     [[gnu::always_inline]] Aux rhs(const Mode& md, double s, const State& x, const Lookahead& la, State& dx) const {
         ++rhs_evaluations;
-        if (wind_) [[unlikely]]
-            return in_wind(md, s, x, la.g, dx);
-        return evaluate(m_, md, s, x, la.g, dx);
+        if constexpr (Wind::kVarying) return in_wind(md, s, x, la.g, dx);
+        else return evaluate(m_, md, s, x, la.g, dx);
     }
     void refresh(Point& p) const { p.a = rhs(p.mode, p.t_ramp(), p.x, p.f); }
 
@@ -150,7 +160,7 @@ public:
     // (a kink in alpha), or `h` when there is none ahead. A remainder below 1e-14 s is
     // rounding of a shift's end already reached.
     double clip_to_stop(const Point& p, double h) const {
-        if (wind_) [[unlikely]] {
+        if constexpr (Wind::kVarying) {
             const double to_boundary = wind_->next_boundary(p.t() + 1e-12) - p.t();
             if (to_boundary > 1e-14 && to_boundary < h) h = to_boundary;
         }
@@ -475,7 +485,7 @@ private:
     const WindHistory* wind_ = nullptr;
     double inv_V0_ = 0.0;
 
-    [[gnu::noinline]] Aux in_wind(const Mode& md, double s, const State& x, Angles g, State& dx) const {
+    Aux in_wind(const Mode& md, double s, const State& x, Angles g, State& dx) const {
         g.V *= wind_->at(md.ramp_start.value() + s, after_jump) * inv_V0_;
         return evaluate(m_, md, s, x, g, dx);
     }
@@ -555,5 +565,8 @@ private:
         }
     }
 };
+
+using KiteSystem = KiteSystemT<SteadyWind>;
+using GustySystem = KiteSystemT<VaryingWind>;
 
 }  // namespace kite::detail

@@ -18,7 +18,7 @@ namespace kite {
 
 using detail::Dopri5;
 using detail::Failure;
-using detail::KiteSystem;
+using detail::GustySystem;
 using detail::Recorder;
 using detail::StepLog;
 using detail::StepRequest;
@@ -337,11 +337,11 @@ TransientResult run_transient(const Params& p, const WindHistory& wind, double m
     }
 
     const Model m(p);
-    KiteSystem sys(m);
+    GustySystem sys(m);
     sys.set_wind(&wind);
     const double jump = wind.jump_time();
     sys.after_jump = !(jump > 0.0);  // a step at the start (or none) is in force from t = 0
-    Dopri5<KiteSystem> in(sys);
+    Dopri5<GustySystem> in(sys);
     in.place(detail::to_section(seed.z));
 
     const double t_settled = wind.settled_at();
