@@ -421,7 +421,7 @@ TransientResult run_transient(const Params& p, const WindHistory& wind, double m
         t_last_min = in.t();
         th_max = in.x[TH];
         begin_cycle();
-        sample();  // the minimum starts the next cycle's samples too
+        rec.extremes(in.x, in.a);  // the minimum starts the next cycle's samples (its trace row is written)
         if (!recovered_at && in.t() >= t_settled && sys.in_section_mode(in) &&
             orbit_distance(sys.section_of(in), period, target) <= p.transient_tolerance)
             recovered_at = in.t();

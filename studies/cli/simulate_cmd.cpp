@@ -134,8 +134,10 @@ Command add_simulate(CLI::App& parent) {
                     "the arm minimum (adaptive Dormand-Prince 5(4) by default), marching only if Newton fails; "
                     "fast, and it reports the orbit's stability. converged: the reference; march until the "
                     "periodic orbit agrees to orbit_rtol between arm minima, then report that cycle (slow). "
-                    "paper: the paper's procedure, discard t_discard s, average paper_cycles cycles. The "
-                    "integrator parameter picks rk4 or dopri5 for any method.")
+                    "paper: the paper's procedure, discard t_discard s, average paper_cycles cycles. "
+                    "transient: from the orbit through the parameters' gust (gust_*) until the orbit is regained "
+                    "(kite transient has its options and output). The integrator parameter picks rk4 or dopri5 "
+                    "for any method.")
         ->type_name(method_list("|"))
         ->capture_default_str();
     sim->add_option("--trace", o->trace_file,
