@@ -111,10 +111,11 @@ int run(int argc, char** argv) {
     app.set_version_flag("--version", std::string("kite ") + kite::kVersion, "Print the version and exit.");
     app.require_subcommand(1);
 
-    const std::vector<Command> commands{add_simulate(app), add_sweep(app), add_optimize(app), add_params(app),
-                                        add_bench(app), add_transient(app),
-                                        add_merge(app), add_sensitivity(app),
-                                        add_power_curve(app), add_aep(app)};
+    // In the order the help lists them: one design, many designs, the best designs, the rest.
+    const std::vector<Command> commands{add_simulate(app),    add_transient(app), add_sweep(app),
+                                        add_merge(app),       add_sensitivity(app), add_optimize(app),
+                                        add_power_curve(app), add_aep(app),       add_params(app),
+                                        add_bench(app)};
     std::vector<std::string> names;
     for (const auto& c : commands) names.push_back(c.app->get_name());
 
