@@ -75,12 +75,14 @@ test: build
 	ctest --test-dir $(BUILD_DIR) --output-on-failure -j $(JOBS)
 
 # The whole test suite built with AddressSanitizer and UndefinedBehaviorSanitizer; any
-# report fails the run (-fno-sanitize-recover, and ASan aborts on its first error).
+# report fails the run (-fno-sanitize-recover, and ASan aborts on its first error). The
+# README's tour is left to the normal build: it reruns, at ASan's speed (80 s), commands
+# whose code the CLI tests already run here.
 test-asan: deps
 	cmake --preset asan
 	cmake --build --preset asan -j $(JOBS)
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-	  ctest --preset asan -j $(JOBS)
+	  ctest --preset asan -j $(JOBS) -E "README's tour runs as written"
 
 # Each libFuzzer target for FUZZ_SECONDS, from the corpus kept in tests/fuzz/corpus (seeds,
 # the inputs behind past findings, and a merged corpus of earlier runs; new
