@@ -4,6 +4,8 @@
 // the helpers below, so they have the same check and the same words everywhere.
 #pragma once
 
+#include "kite/params.hpp"
+
 #include <CLI/CLI.hpp>
 
 #include <functional>
@@ -62,6 +64,15 @@ inline CLI::Option* add_output_option(CLI::App& app, std::string& file, const st
 inline CLI::Option* add_quiet_flag(CLI::App& app, bool& quiet) {
     return app.add_flag("--quiet", quiet, "Nothing on stderr but errors: no progress line, no summary line.");
 }
+
+// PARAMS (a parameter file) and --set NAME=VALUE..., for the commands that take one design;
+// `set_more` adds to --set's help.
+void add_design_options(CLI::App& app, std::string& params_file, std::vector<std::string>& sets,
+                        const std::string& set_more = "");
+// The design they give: the file, then each --set in order, then `more` (other options of
+// the command), finalized; InputError names the source.
+kite::Params read_design(const std::string& params_file, const std::vector<std::string>& sets,
+                         const std::function<void(kite::Params&)>& more = {});
 
 // The footer that lists the statuses and the metrics, for commands that report them.
 std::string statuses_and_metrics_text();

@@ -28,6 +28,35 @@ std::string statuses_and_metrics_text() {
     return text;
 }
 
+void add_design_options(CLI::App& app, std::string& params_file, std::vector<std::string>& sets,
+                        const std::string& set_more) {
+    app.add_option("PARAMS", params_file,
+                   "JSON file of parameters {\"NAME\": value, ...}; anything not given keeps its default (Table 2).")
+        ->type_name("FILE.json");
+    app.add_option("--set", sets,
+                   "Set one parameter, NAME=VALUE, in the units 'kite params' lists (angles in degrees). "
+                   "Repeatable; applied after the file, the last one wins." +
+                       (set_more.empty() ? std::string() : " " + set_more))
+        ->type_name("NAME=VALUE")
+        ->allow_extra_args(false)
+        ->take_all();
+}
+
+Params read_design(const std::string& params_file, const std::vector<std::string>& sets,
+                   const std::function<void(Params&)>& more) {
+    Params p;
+    std::string source = "parameters";
+    if (!params_file.empty()) {
+        apply_file(p, params_file);
+        source = params_file;
+    }
+    for (const auto& s : sets) apply_assignment(p, s);
+    if (more) more(p);
+    if (!sets.empty()) source += " with --set";
+    finalize(p, source);
+    return p;
+}
+
 namespace {
 
 struct SimulateOptions {
@@ -38,19 +67,6 @@ struct SimulateOptions {
     std::string output_file;
     bool quiet = false;
 };
-
-Params read_params(const SimulateOptions& o) {
-    Params p;
-    std::string source = "parameters";
-    if (!o.params_file.empty()) {
-        apply_file(p, o.params_file);
-        source = o.params_file;
-    }
-    for (const auto& s : o.sets) apply_assignment(p, s);
-    if (!o.sets.empty()) source += " with --set";
-    finalize(p, source);
-    return p;
-}
 
 std::string result_text(const Params& p, Method method, const Result& r) {
     nlohmann::ordered_json j;
@@ -74,7 +90,7 @@ std::string summary_text(Method method, const Result& r, double seconds) {
 }
 
 int run_simulate(const SimulateOptions& o) {
-    const Params p = read_params(o);
+    const Params p = read_design(o.params_file, o.sets);
     const auto method = parse_method(o.method);
     if (!method) {
         const auto names = reader::method_names();
@@ -120,15 +136,7 @@ Command add_simulate(CLI::App& parent) {
         "simulate",
         "Simulate one design and print its result as JSON: {kite_version, parameters, method, status, message?, "
         "metrics}.");
-    sim->add_option("PARAMS", o->params_file,
-                    "JSON file of parameters {\"NAME\": value, ...}; anything not given keeps its default (Table 2).")
-        ->type_name("FILE.json");
-    sim->add_option("--set", o->sets,
-                    "Set one parameter, NAME=VALUE, in the units 'kite params' lists (angles in degrees). "
-                    "Repeatable; applied after the file, the last one wins.")
-        ->type_name("NAME=VALUE")
-        ->allow_extra_args(false)
-        ->take_all();
+    add_design_options(*sim, o->params_file, o->sets);
     sim->add_option("--method", o->method,
                     "orbit (default): find the periodic orbit directly by Newton's method on the return map at "
                     "the arm minimum (adaptive Dormand-Prince 5(4) by default), marching only if Newton fails; "

@@ -55,22 +55,15 @@ void apply_gust(Params& p, const std::string& text) {
     if (v.size() == 3) set_user(p, "gust_start", v[2], "--gust");
 }
 
+// The design, with --gust and --gust-shape applied after the file and --set.
 Params read_params(const TransientOptions& o) {
-    Params p;
-    std::string source = "parameters";
-    if (!o.params_file.empty()) {
-        apply_file(p, o.params_file);
-        source = o.params_file;
-    }
-    for (const auto& s : o.sets) apply_assignment(p, s);
-    if (!o.gust.empty()) apply_gust(p, o.gust);
-    if (!o.gust_shape.empty()) {
-        const ParamInfo& shape = *find_param("gust_shape");
-        set_user(p, shape, choice_index(shape, o.gust_shape, "--gust-shape"), "--gust-shape");
-    }
-    if (!o.sets.empty()) source += " with --set";
-    finalize(p, source);
-    return p;
+    return read_design(o.params_file, o.sets, [&](Params& p) {
+        if (!o.gust.empty()) apply_gust(p, o.gust);
+        if (!o.gust_shape.empty()) {
+            const ParamInfo& shape = *find_param("gust_shape");
+            set_user(p, shape, choice_index(shape, o.gust_shape, "--gust-shape"), "--gust-shape");
+        }
+    });
 }
 
 nlohmann::ordered_json part(const Result& r) {
@@ -176,16 +169,9 @@ Command add_transient(CLI::App& parent) {
         "A design's response to a gust or a wind record: from its periodic orbit (the orbit method), march "
         "through the time-varying wind until the orbit is regained; print the result as JSON: {kite_version, "
         "parameters, method, wind, status, message?, metrics, steady, target?, last_cycle}.");
-    app->add_option("PARAMS", o->params_file,
-                    "JSON file of parameters {\"NAME\": value, ...}; anything not given keeps its default (Table 2).")
-        ->type_name("FILE.json");
-    app->add_option("--set", o->sets,
-                    "Set one parameter, NAME=VALUE (angles in degrees); repeatable, the last one wins. The gust "
-                    "parameters (gust_amplitude, gust_duration, gust_start, gust_shape), transient_tolerance, "
-                    "transient_limit and wohler_m are parameters too.")
-        ->type_name("NAME=VALUE")
-        ->allow_extra_args(false)
-        ->take_all();
+    add_design_options(*app, o->params_file, o->sets,
+                       "The gust parameters (gust_amplitude, gust_duration, gust_start, gust_shape), "
+                       "transient_tolerance, transient_limit and wohler_m are parameters too.");
     app->add_option("--gust", o->gust,
                     "A gust on V0: its amplitude (m/s), duration (s) and start (s after the transient starts on "
                     "the orbit; 0 by default). Without --gust or --wind the parameters' gust is used.")
