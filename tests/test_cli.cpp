@@ -188,14 +188,15 @@ TEST_CASE("Help and the parameter listing") {
     CHECK(found);
 }
 
-TEST_CASE("The README documents every parameter, metric and status") {
+TEST_CASE("docs/parameters.md documents every parameter, the README every metric and status") {
     const std::string readme = slurp(fs::path(KITE_SOURCE_DIR) / "README.md");
     REQUIRE(!readme.empty());
+    const std::string parameters = slurp(fs::path(KITE_SOURCE_DIR) / "docs" / "parameters.md");
     const auto pj = nlohmann::json::parse(run_kite("params --json", scratch("readme")).out);
     for (const auto& e : pj) {
         const std::string row = "| `" + e["name"].get<std::string>() + "` | " + e["unit"].get<std::string>() + " |";
         INFO(row);
-        CHECK(readme.find(row) != std::string::npos);
+        CHECK(parameters.find(row) != std::string::npos);
     }
     const std::string help = run_kite("simulate --help", scratch("readme_help")).out;
     for (const char* s : {"converged", "completed", "not_converged", "no_oscillation", "kite_out_of_range",

@@ -371,16 +371,24 @@ TransientResult run_transient(const Params& p, const WindHistory& wind, double m
     std::optional<double> recovered_at;
     std::optional<Failure> failed;
     Sums last;
-    // Merges the finished cycle's located extremes into the record's.
-    const auto end_cycle = [&] {
+    // Keeps the current cycle's tension samples, for rainflow counting.
+    const auto keep_tension = [&] {
         for (const auto& q : rec.samples) tension.push_back(q[Recorder::Q_FT]);
-        rec.locate(in, log);
+    };
+    // Merges the current cycle's extremes into the record's.
+    const auto merge_cycle = [&] {
         all.Ft_max = std::max(all.Ft_max, rec.Ft_max);
         all.Ft_min = std::min(all.Ft_min, rec.Ft_min);
         all.th_max = std::max(all.th_max, rec.th_max);
         all.th_min = std::min(all.th_min, rec.th_min);
         all.ae_max = std::max(all.ae_max, rec.ae_max);
         all.ae_min = std::min(all.ae_min, rec.ae_min);
+    };
+    // A finished cycle: its extremes located on its log, then merged.
+    const auto end_cycle = [&] {
+        keep_tension();
+        rec.locate(in, log);
+        merge_cycle();
     };
     for (;;) {
         if (in.t() >= t_end) {
@@ -429,13 +437,8 @@ TransientResult run_transient(const Params& p, const WindHistory& wind, double m
     }
     if (failed && rec.samples.size() > 1) {
         // The unfinished cycle's extremes (sampled: it has no whole log to locate them on).
-        for (const auto& q : rec.samples) tension.push_back(q[Recorder::Q_FT]);
-        all.Ft_max = std::max(all.Ft_max, rec.Ft_max);
-        all.Ft_min = std::min(all.Ft_min, rec.Ft_min);
-        all.th_max = std::max(all.th_max, rec.th_max);
-        all.th_min = std::min(all.th_min, rec.th_min);
-        all.ae_max = std::max(all.ae_max, rec.ae_max);
-        all.ae_min = std::min(all.ae_min, rec.ae_min);
+        keep_tension();
+        merge_cycle();
         energy += p.WLOAD * p.RF * in.x[Q_OMF];
     }
     const double duration = in.t();
