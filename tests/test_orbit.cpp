@@ -597,6 +597,83 @@ TEST_CASE("Warm starts do not change the answer, and runs are deterministic") {
     }
 }
 
+TEST_CASE("predict_seed extrapolates the orbits along a chain, and estimates its error from three") {
+    // Seeds whose coordinates are polynomials in the chain's parameter x.
+    const auto seed_at = [](double x, double curvature) {
+        OrbitSeed s;
+        s.z = {0.1 * x, 1.0 + 0.02 * x + curvature * x * x, -3.0 + x, 2.0 * x, 0.25, 0.3};
+        s.period = 3.0 + 0.01 * x;
+        s.jacobian.fill(x);
+        return s;
+    };
+    const std::array<double, 3> at{1.0, 2.0, 4.0};  // unevenly spaced
+    SECTION("from three seeds: quadratic, exact on a quadratic, with the distance to the linear as its error") {
+        const double c = 0.003;
+        const std::array<OrbitSeed, 3> earlier{seed_at(at[0], c), seed_at(at[1], c), seed_at(at[2], c)};
+        const OrbitSeed p = kite::predict_seed(earlier, at, 5.0);
+        const OrbitSeed truth = seed_at(5.0, c);
+        for (std::size_t i = 0; i < 4; ++i) CHECK(p.z[i] == Approx(truth.z[i]).epsilon(1e-12));
+        CHECK(p.period == Approx(truth.period).epsilon(1e-12));
+        // The shift's coordinates are the same in every seed (a shift that is over): kept to the bit.
+        CHECK(p.z[4] == 0.25);
+        CHECK(p.z[5] == 0.3);
+        CHECK(p.jacobian == earlier[2].jacobian);  // the newest one's
+        // The linear extrapolation from x = 2 and 4 misses the curvature by c (5-2)(5-4) = 3c,
+        // in phi's coordinate (scaled by its magnitude, about 1.2).
+        const double linear_miss = 3.0 * c / std::max(std::abs(earlier[2].z[1]), 1.0);
+        CHECK(p.predicted_error == Approx(linear_miss).epsilon(1e-9));
+    }
+    SECTION("from two seeds: linear, its error unknown") {
+        const std::array<OrbitSeed, 2> earlier{seed_at(at[1], 0.0), seed_at(at[2], 0.0)};
+        const std::array<double, 2> where{at[1], at[2]};
+        const OrbitSeed p = kite::predict_seed(earlier, where, 7.0);
+        const OrbitSeed truth = seed_at(7.0, 0.0);
+        for (std::size_t i = 0; i < 4; ++i) CHECK(p.z[i] == Approx(truth.z[i]).epsilon(1e-12));
+        CHECK(p.predicted_error < 0.0);
+    }
+    SECTION("one seed, or positions that do not differ: the newest seed itself") {
+        const std::array<OrbitSeed, 1> one{seed_at(1.0, 0.0)};
+        const std::array<double, 1> where{1.0};
+        CHECK(kite::predict_seed(one, where, 2.0).to_array() == one[0].to_array());
+        const std::array<OrbitSeed, 2> two{seed_at(1.0, 0.0), seed_at(2.0, 0.0)};
+        const std::array<double, 2> same{2.0, 2.0};
+        CHECK(kite::predict_seed(two, same, 3.0).to_array() == two[1].to_array());
+        CHECK(!kite::predict_seed(std::span<const OrbitSeed>{}, std::span<const double>{}, 1.0).valid());
+    }
+}
+
+TEST_CASE("A seed predicted along a load chain skips the coarse phase and gives the cold start's orbit") {
+    const Params base = with({});
+    const Result cold = kite::simulate(base, Method::orbit);
+    REQUIRE(cold.status == Status::converged);
+    // The orbits of WLOAD = 83, 82 and 81 N, the baseline's predecessors on a 1 N chain.
+    std::array<OrbitSeed, 3> earlier;
+    const std::array<double, 3> loads{83.0, 82.0, 81.0};
+    for (std::size_t k = 0; k < 3; ++k) {
+        const std::string set = "WLOAD=" + std::to_string(loads[k]);
+        REQUIRE(kite::simulate(with({set.c_str()}), Method::orbit, nullptr, nullptr, &earlier[k]).status ==
+                Status::converged);
+    }
+    const OrbitSeed predicted = kite::predict_seed(earlier, loads, 80.0);
+    REQUIRE(predicted.predicted_error >= 0.0);
+    CHECK(predicted.predicted_error < 2e-4);  // close enough to start at ode_rtol
+    const Result from_prediction = kite::simulate(base, Method::orbit, nullptr, &predicted, nullptr);
+    const Result from_neighbour = kite::simulate(base, Method::orbit, nullptr, &earlier[2], nullptr);
+    REQUIRE(from_prediction.status == Status::converged);
+    REQUIRE(from_neighbour.status == Status::converged);
+    for (const char* name : {"cp", "period_s", "power_W", "flywheel_mean_radps"}) {
+        INFO(name);
+        CHECK(rel(metric(from_prediction, name), metric(cold, name)) <= 1e-8);
+    }
+    // Two cycles at ode_rtol and one Newton step, where the neighbour's orbit alone takes
+    // the coarse phase as well.
+    const auto period = kite::return_map_cost(base, earlier[2].z);
+    REQUIRE(period);
+    CHECK(metric(from_prediction, "orbit_iterations") == 1);
+    CHECK(metric(from_prediction, "rhs_evaluations") < 2.5 * static_cast<double>(*period));
+    CHECK(metric(from_prediction, "rhs_evaluations") < metric(from_neighbour, "rhs_evaluations"));
+}
+
 TEST_CASE("Newton seeded across the jump of the map where the flywheel comes to rest finds the march's orbit") {
     // At AR = 5, WLOAD = 170 the flywheel stops in the idle phase and the clutch catches
     // it at rest at the arm minimum (the section's omegaF is 0). From a minimum where it

@@ -60,7 +60,7 @@ struct Budget {
 };
 
 // Extremes and trace rows of a reported cycle. The extremes are first those of the
-// samples (each step's end and, with the adaptive integrator, three points inside it);
+// samples (each step's end, and any points inside it the step was asked for);
 // then locate() finds each one on the steps' own interpolant between the samples around
 // it (docs/methods.md, "Metrics and how extremes are located").
 struct Recorder {
@@ -165,9 +165,8 @@ double maximise(G&& g, double a, double ga, double x, double gx, double b, doubl
 
 template <class In>
 void Recorder::locate(const In& in, const StepLog& log) {
-    constexpr int kInside = StepRequest::kMaxInterior;
     std::size_t expected = 0;
-    for (const LoggedStep& st : log) expected += (st.h > 0.0 ? kInside : 0) + 1;
+    for (const LoggedStep& st : log) expected += (st.h > 0.0 ? st.interior : 0) + 1;
     const std::vector<Values> q = std::move(samples);
     samples.clear();
     if (q.size() != expected && q.size() != expected + 1) return;  // not this log's samples: keep the sampled ones
@@ -182,7 +181,7 @@ void Recorder::locate(const In& in, const StepLog& log) {
     for (std::size_t k = 0; k < log.size(); ++k) {
         const LoggedStep& st = log[k];
         if (st.h > 0.0)
-            for (int j = 0; j < kInside; ++j) at.push_back({k, st.h_end * (j + 1) / (kInside + 1)});
+            for (int j = 0; j < st.interior; ++j) at.push_back({k, st.h_end * (j + 1) / (st.interior + 1)});
         at.push_back({k, st.taken()});
     }
     // Each extreme, as the largest of sign * quantity.
@@ -434,13 +433,14 @@ Result cycle_result(Status status, const Model& m, const Sums& s, const Recorder
 Result failure_result(const Failure& f, double simulated, const OrbitFigures& orbit = {});
 
 // Runs one whole cycle from the arm minimum `in` sits at, reporting it: its extremes
-// sampled inside every step and then located (Recorder::locate), its trace if `rec` has one, its integrals into `sums`.
+// sampled at its steps and then located (Recorder::locate), its trace if `rec` has one,
+// its integrals into `sums`.
 template <class In>
 std::optional<Failure> report_cycle(In& in, double t_limit, Recorder& rec, Sums& sums) {
     const Clock t0 = in.clock;
     StepLog log;
     Leg leg;
-    leg.step.interior = StepRequest::kMaxInterior;
+    leg.step.interior = StepRequest::kExtremeInterior;
     leg.step.log = &log;
     leg.rec = &rec;
     rec.keep = true;

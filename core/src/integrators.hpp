@@ -101,6 +101,7 @@ struct LoggedStep {
     std::array<State, 5> r;
     double h, h_end, s;
     double rk4_h = 0.0;
+    int interior = 0;  // the samples taken inside it (Dormand-Prince), evenly over [0, h_end]
     Mode mode;
     State x;
     Aux a;
@@ -110,9 +111,13 @@ struct LoggedStep {
 using StepLog = std::vector<LoggedStep>;
 
 // What a caller asks of a step besides the step: `interior` states sampled inside it
-// (Dormand-Prince only; at most kMaxInterior), and a record of it in `log`.
+// (Dormand-Prince only; at most kMaxInterior), and a record of it in `log`. A reported
+// cycle's extremes are located between its samples (Recorder::locate) and need none
+// inside the steps (kExtremeInterior); a transient's rainflow count takes the tension at
+// kMaxInterior points inside each step as well.
 struct StepRequest {
     static constexpr int kMaxInterior = 3;
+    static constexpr int kExtremeInterior = 1;
     int interior = 0;
     StepLog* log = nullptr;
 };
@@ -148,12 +153,13 @@ public:
     const Sys& system() const { return sys_; }
 
     // The samples of logged steps in the order a live run takes them: each step's
-    // interior samples (kMaxInterior), then the state after it. `on_sample(x, a)` gets each.
+    // interior samples (as many as it took), then the state after it. `on_sample(x, a)`
+    // gets each.
     template <class F>
     void replay_samples(const StepLog& steps, F&& on_sample) const {
-        constexpr int k = StepRequest::kMaxInterior;
         State xc, fc;
         for (const LoggedStep& st : steps) {
+            const int k = st.interior;
             if (st.h > 0.0)
                 for (int j = 0; j < k; ++j) {
                     const double tau = st.h_end * (j + 1) / (k + 1);
@@ -291,9 +297,11 @@ protected:
         return fired;
     }
 
-    void record(StepLog& log, const std::array<State, 5>* r, double h, double h_end, double s, const Mode& md) {
+    void record(StepLog& log, const std::array<State, 5>* r, double h, double h_end, double s, const Mode& md,
+                int interior = 0) {
         LoggedStep& st = log.emplace_back();
         if (r) st.r = *r;
+        st.interior = interior;
         st.h = h;
         st.h_end = h_end;
         st.s = s;
@@ -575,7 +583,7 @@ private:
         if (req.interior > 0) sample_interior(req.interior, h, h, s, mode);
         accept(h, x1, a1);
         if constexpr (Payload::kActive) pl.accept_whole(sys_, h, s);
-        if (req.log) Base::record(*req.log, &r_, h, h, s, mode);
+        if (req.log) Base::record(*req.log, &r_, h, h, s, mode, logged_interior(req));
     }
 
     // The step cut at its earliest event: located on the interpolant, the events
@@ -599,10 +607,16 @@ private:
         // The step ran to the event, in the mode before it.
         const double tau = clock.since(t0);
         if (req.interior > 0) sample_interior(req.interior, tau, h, s, mode0);
-        if (req.log) Base::record(*req.log, &r_, h, tau, s, mode0);
+        if (req.log) Base::record(*req.log, &r_, h, tau, s, mode0, logged_interior(req));
         if constexpr (Payload::kActive) pl.across_event(sys_, *this, fired, mode0, s, tau, h, x1, f1, a1);
         restart();
         return fired;
+    }
+
+    // The samples inside a logged step: those it took, or, not sampled as it ran, those a
+    // reported cycle's replay takes (replay_samples).
+    int logged_interior(const StepRequest& req) const {
+        return req.interior > 0 ? this->n_interior : StepRequest::kExtremeInterior;
     }
 
     // k states evenly inside [0, h_end] of the step of length h that started at ramp

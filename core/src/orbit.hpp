@@ -112,7 +112,7 @@ std::optional<Failure> return_map(const Model& m, In& in, Budget& budget, const 
     leg.rec = c.interior || c.rec.trace ? &c.rec : nullptr;
     if (leg.rec || c.logged) c.rec.sample(in);
     attach_log(in, c, leg);
-    leg.step.interior = c.interior ? StepRequest::kMaxInterior : 0;
+    leg.step.interior = c.interior ? StepRequest::kExtremeInterior : 0;
     const double limit = budget.limit(m.p);
     const double t_limit = std::min(limit, ask.max_period);
     std::optional<Failure> bad;
@@ -171,6 +171,11 @@ inline constexpr int kWarmupCycles = 1;
 // from it, and that second attempt has at most this many iterations.
 inline constexpr double kHandoverDistance = 1e-2;
 inline constexpr int kRetryMaxIter = 10;
+// A warm seed predicted this close to its orbit (OrbitSeed::predicted_error) starts at
+// ode_rtol with a variational cycle; it goes on at ode_rtol if that cycle puts it within
+// kWarmFineStart, and takes the coarse phase otherwise.
+inline constexpr double kFineStartPrediction = 2e-4;
+inline constexpr double kWarmFineStart = 1e-3;
 
 // How an attempt of Newton's method ended: with a result that ends the evaluation, or a
 // failure the fallback policy handles (why, the iterations spent, and whether a march
@@ -203,7 +208,12 @@ public:
         } else {
             start_from_seed(*seed);
         }
-        if (auto a = first_cycle()) return std::move(*a);
+        if (kind_ == Kind::warm && coarse_ && have_J_ && seed->predicted_error >= 0.0 &&
+            seed->predicted_error <= kFineStartPrediction) {
+            if (auto a = fine_start()) return std::move(*a);
+        }
+        if (!fine_started_)
+            if (auto a = first_cycle()) return std::move(*a);
         if (auto a = iterate()) return std::move(*a);
         if (auto a = check_stability()) return std::move(*a);
         return report();
@@ -271,6 +281,26 @@ private:
             if (auto bad = fd_jacobian(z_, c_))
                 return Attempt::failed("a finite-difference cycle failed: " + bad->message, 0);
         r_ = c_.z1 - z_;
+        return std::nullopt;
+    }
+
+    // A warm seed close to its orbit skips the coarse phase: the first cycle runs at
+    // ode_rtol, logged (it may be the one reported), and the seed's Jacobian (the
+    // neighbour's) gives the step. Far from it, the cycle is spent and the coarse phase
+    // starts as from any other seed.
+    std::optional<Attempt> fine_start() {
+        for (int i = 0; i < kSectionDim; ++i) scale_[i] = std::max(std::abs(z_[i]), 1.0);
+        set_fine();
+        if (return_map(m_, in_, budget_, z_, c_, {Sampling::logged, kInf, true})) return std::nullopt;
+        if (c_.has_J) J_ = c_.J;
+        const Vec r = c_.z1 - z_;
+        const Vec step = (Mat::Identity() - J_).partialPivLu().solve(r);
+        const double d = step.allFinite() ? norm(step) : kInf;
+        if (!(d <= kWarmFineStart)) return std::nullopt;
+        coarse_ = false;
+        fine_started_ = true;
+        keep_J_ = true;
+        r_ = r;
         return std::nullopt;
     }
 
@@ -502,6 +532,7 @@ private:
     // Whether the fine phase still solves with the J it started on, without Broyden's
     // updates (they spoiled an accurate J along the first fine step's direction).
     bool keep_J_ = false;
+    bool fine_started_ = false;  // a warm start that skipped the coarse phase
     double trust_ = kTrustFirst;
     double residual_ = kInf;
     double multiplier_ = kInf;

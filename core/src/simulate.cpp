@@ -88,6 +88,48 @@ OrbitSeed OrbitSeed::from_array(const std::array<double, kSize>& a) {
     return s;
 }
 
+OrbitSeed predict_seed(std::span<const OrbitSeed> earlier, std::span<const double> at, double next) {
+    if (earlier.empty() || earlier.size() != at.size()) return {};
+    const std::size_t n = std::min<std::size_t>(earlier.size(), 3), first = earlier.size() - n;
+    const OrbitSeed& newest = earlier.back();
+    OrbitSeed out = newest;
+    out.predicted_error = -1.0;
+    const auto seed = [&](std::size_t k) -> const OrbitSeed& { return earlier[first + k]; };
+    const auto pos = [&](std::size_t k) { return at[first + k]; };
+    for (std::size_t k = 0; k < n; ++k)
+        if (!seed(k).valid() || !std::isfinite(pos(k))) return newest;
+    for (std::size_t k = 0; k + 1 < n; ++k)
+        if (!(pos(k) != pos(k + 1))) return newest;
+    if (n < 2 || !std::isfinite(next)) return newest;
+    // Lagrange weights of the linear (the newest two) and the quadratic extrapolation.
+    const double x0 = pos(n - 2), x1 = pos(n - 1);
+    const std::array<double, 2> lin{(next - x1) / (x0 - x1), (next - x0) / (x1 - x0)};
+    std::array<double, 3> quad{};
+    if (n == 3) {
+        const double y0 = pos(0), y1 = pos(1), y2 = pos(2);
+        quad = {(next - y1) * (next - y2) / ((y0 - y1) * (y0 - y2)), (next - y0) * (next - y2) / ((y1 - y0) * (y1 - y2)),
+                (next - y0) * (next - y1) / ((y2 - y0) * (y2 - y1))};
+    }
+    const auto extrapolate = [&](auto value) {
+        const double l = lin[0] * value(seed(n - 2)) + lin[1] * value(seed(n - 1));
+        if (n < 3) return std::pair{l, l};
+        return std::pair{quad[0] * value(seed(0)) + quad[1] * value(seed(1)) + quad[2] * value(seed(2)), l};
+    };
+    double spread = 0.0;
+    for (int i = 0; i < OrbitSeed::kDim; ++i) {
+        const auto u = static_cast<std::size_t>(i);
+        if (seed(n - 2).z[u] == newest.z[u]) continue;
+        const auto [v, l] = extrapolate([&](const OrbitSeed& s) { return s.z[u]; });
+        if (!std::isfinite(v)) return newest;
+        out.z[u] = v;
+        spread = std::max(spread, std::abs(v - l) / std::max(std::abs(newest.z[u]), 1.0));
+    }
+    const double period = extrapolate([](const OrbitSeed& s) { return s.period; }).first;
+    if (period > 0.0 && std::isfinite(period)) out.period = period;
+    if (n == 3) out.predicted_error = spread;
+    return out;
+}
+
 std::string_view status_name(Status s) {
     switch (s) {
         case Status::converged: return "converged";
@@ -393,6 +435,16 @@ std::optional<std::array<double, OrbitSeed::kDim * OrbitSeed::kDim>> return_map_
         }
     }
     return make_seed(z, 1.0, &J).jacobian;
+}
+
+std::optional<long> return_map_cost(const Params& p, const std::array<double, OrbitSeed::kDim>& z) {
+    const Model m(p);
+    const KiteSystem sys(m);
+    Dopri5<KiteSystem> in(sys);
+    Budget budget;
+    Cycle c{m};
+    if (return_map(m, in, budget, to_section(z), c)) return std::nullopt;
+    return sys.rhs_evaluations;
 }
 
 void write_trace_csv(std::ostream& out, const std::vector<TraceRow>& rows) {

@@ -177,15 +177,28 @@ double cp_error(const Result& r, const Result& rr) {
 // right-hand sides of the successful runs, and failures.
 struct MethodStats {
     std::vector<double> err, ms, rhs;
+    std::vector<double> periods;  // orbit: right-hand sides over a period's worth (periods_of)
     int failed = 0;
 };
+
+// An orbit evaluation's cost in periods: its right-hand sides over those of one cycle of
+// its orbit at ode_rtol (return_map_cost). NaN when it has no orbit.
+double periods_of(const Params& p, const Result& r) {
+    OrbitSeed seed;
+    const Result again = simulate(p, Method::orbit, nullptr, nullptr, &seed);
+    if (!seed.valid() || !is_success(again.status)) return std::numeric_limits<double>::quiet_NaN();
+    const auto cycle = return_map_cost(p, seed.z);
+    const auto rhs = r.metrics.get("rhs_evaluations");
+    if (!cycle || *cycle <= 0 || !rhs) return std::numeric_limits<double>::quiet_NaN();
+    return *rhs / static_cast<double>(*cycle);
+}
 
 // The per-point table; returns the per-method figures and the number of references that
 // converged.
 int point_table(const std::vector<Point>& points, const std::vector<Result>& ref,
                 const std::array<std::vector<Timed>, kNumMethods>& runs, std::array<MethodStats, kNumMethods>& st) {
-    std::printf("%-9s %-10s %11s | %-9s %9s | %-9s %9s | %-9s %9s %5s\n", "point", "ref status", "ref cp", "paper",
-                "ms", "converged", "ms", "orbit", "ms", "iter");
+    std::printf("%-9s %-10s %11s | %-9s %9s | %-9s %9s | %-9s %9s %5s %7s\n", "point", "ref status", "ref cp", "paper",
+                "ms", "converged", "ms", "orbit", "ms", "iter", "periods");
     int ref_ok = 0;
     for (std::size_t i = 0; i < points.size(); ++i) {
         const bool ok = is_success(ref[i].status);
@@ -203,14 +216,20 @@ int point_table(const std::vector<Point>& points, const std::vector<Result>& ref
             if (success) {
                 st[k].ms.push_back(1e3 * t.seconds);
                 st[k].rhs.push_back(t.result.metrics.get("rhs_evaluations").value_or(0.0));
+                if (kBenchMethods[k] == Method::orbit) st[k].periods.push_back(periods_of(points[i].p, t.result));
             }
             const std::string cell = success ? sci(e, 1) : std::string(status_name(t.result.status));
             std::printf(" | %-9s %9s", cell.substr(0, 9).c_str(), fixed(1e3 * t.seconds, 3).c_str());
         }
         const auto it = runs[2][i].result.metrics.get("orbit_iterations");
-        std::printf(" %5s\n", it ? std::to_string(static_cast<int>(*it)).c_str() : "-");
+        const bool orbit_ok = is_success(runs[2][i].result.status);
+        std::printf(" %5s %7s\n", it ? std::to_string(static_cast<int>(*it)).c_str() : "-",
+                    orbit_ok && !st[2].periods.empty() && std::isfinite(st[2].periods.back())
+                        ? fixed(st[2].periods.back(), 2).c_str()
+                        : "-");
     }
-    std::printf("(cells: relative Cp error against the reference, or the status; ms per evaluation)\n\n");
+    std::printf("(cells: relative Cp error against the reference, or the status; ms per evaluation; periods: the\n"
+                "orbit method's right-hand sides over those of one cycle of its orbit)\n\n");
     return ref_ok;
 }
 
@@ -241,6 +260,12 @@ Medians method_table(const std::array<MethodStats, kNumMethods>& st, int ref_ok,
     std::printf("ratios of median right-hand sides (rhs_evaluations, the same on any machine): paper/orbit %.1f, "
                 "converged/orbit %.1f\n",
                 med_rhs[0] / med_rhs[2], med_rhs[1] / med_rhs[2]);
+    std::vector<double> periods;
+    for (const double v : st[2].periods)
+        if (std::isfinite(v)) periods.push_back(v);
+    std::printf("orbit: median %.2f periods' worth of right-hand sides per evaluation (cold; a period's worth: one cycle "
+                "of its orbit at ode_rtol)\n",
+                median(periods));
     std::printf("(errors over the %d of %zu points whose reference converged; a failure counts as an infinite error)\n\n",
                 ref_ok, n);
     return md;
@@ -263,22 +288,38 @@ double throughput(const Params& base, const OrbitSeed* warm, Result& last) {
 // The baseline's throughput, cold and warm. The warm start takes the seed of a
 // neighbouring design, WLOAD 81 N instead of 80 N: one step of a load sweep. Returns
 // the two rates.
-std::array<double, 2> baseline_throughput(const Params& base, const Result& ref) {
+// The orbit of `base` with WLOAD set to `load`, as a seed.
+OrbitSeed orbit_at_load(const Params& base, double load) {
     Params neighbour = base;
-    set_user(neighbour, "WLOAD", 81.0, "bench");
+    set_user(neighbour, "WLOAD", load, "bench");
     finalize(neighbour, "bench");
     OrbitSeed seed;
     (void)simulate(neighbour, Method::orbit, nullptr, nullptr, &seed);
-    Result cold_r, warm_r;
+    return seed;
+}
+
+std::array<double, 2> baseline_throughput(const Params& base, const Result& ref) {
+    const OrbitSeed seed = orbit_at_load(base, 81.0);
+    // Along a chain of a 1 N load sweep coming down to 80 N, the engine seeds the point
+    // with the orbit predicted from its three predecessors' (predict_seed).
+    const std::array<OrbitSeed, 3> chain{orbit_at_load(base, 83.0), orbit_at_load(base, 82.0), seed};
+    const std::array<double, 3> loads{83.0, 82.0, 81.0};
+    const OrbitSeed predicted = predict_seed(chain, loads, 80.0);
+    Result cold_r, warm_r, chain_r;
     const double cold_rate = throughput(base, nullptr, cold_r);
     const double warm_rate = throughput(base, seed.valid() ? &seed : nullptr, warm_r);
-    std::printf("baseline, orbit method, one thread, evaluations per second over 0.5 s:\n"
-                "  cold: %.0f evals/s (%.3f ms each, %.0f right-hand sides)\n"
-                "  warm, seeded from the orbit of WLOAD = 81 N: %.0f evals/s (%.3f ms each, %.0f right-hand sides), "
-                "|dCp|/Cp %s, %d Newton iterations\n\n",
-                cold_rate, 1e3 / cold_rate, cold_r.metrics.get("rhs_evaluations").value_or(-1), warm_rate,
-                1e3 / warm_rate, warm_r.metrics.get("rhs_evaluations").value_or(-1), sci(cp_error(warm_r, ref)).c_str(),
-                static_cast<int>(warm_r.metrics.get("orbit_iterations").value_or(-1)));
+    const double chain_rate = throughput(base, predicted.valid() ? &predicted : nullptr, chain_r);
+    const auto line = [&](const char* what, double rate, const Result& r) {
+        std::printf("  %s: %.0f evals/s (%.3f ms each, %.0f right-hand sides, %.2f periods' worth), |dCp|/Cp %s, %d "
+                    "Newton iterations\n",
+                    what, rate, 1e3 / rate, r.metrics.get("rhs_evaluations").value_or(-1), periods_of(base, r),
+                    sci(cp_error(r, ref)).c_str(), static_cast<int>(r.metrics.get("orbit_iterations").value_or(-1)));
+    };
+    std::printf("baseline, orbit method, one thread, evaluations per second over 0.5 s:\n");
+    line("cold", cold_rate, cold_r);
+    line("warm, seeded from the orbit of WLOAD = 81 N", warm_rate, warm_r);
+    line("warm along a chain, seeded by the prediction from WLOAD = 83, 82 and 81 N", chain_rate, chain_r);
+    std::printf("\n");
     return {cold_rate, warm_rate};
 }
 

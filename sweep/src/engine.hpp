@@ -40,10 +40,13 @@ std::unique_ptr<CheckpointWriter> open_checkpoint(const Study& s, const SweepOpt
                                                   std::vector<OrbitSeed>& seeds);
 
 // A chain, or the rest of one: the points [begin, end) evaluated in order, the first
-// started from `seed` when it is valid.
+// started from the orbits of the points before it in the chain (`seeds`, oldest first, at
+// most kPredictorSeeds; empty for a chain's first point): the newest, or a prediction
+// from them (predict_seed).
+inline constexpr std::size_t kPredictorSeeds = 3;
 struct Work {
     std::size_t begin = 0, end = 0;
-    OrbitSeed seed;
+    std::vector<OrbitSeed> seeds;
 };
 // What is left of `chains`: each chain from its first point without a result, with the
 // seed of the point before it (with warm starts).
@@ -58,6 +61,9 @@ struct EvaluateOptions {
     const std::atomic<bool>* cancel = nullptr;
     std::function<bool(std::size_t)> skip;          // a point done already
     std::function<OrbitSeed(std::size_t)> seed_of;  // a skipped point's seed
+    // The parameter a chain moves along, whose values place its points for the
+    // prediction of the next orbit (predict_seed); null: the points' indices.
+    double Params::*chain_axis = nullptr;
 };
 // Evaluates the work items on OpenMP threads, one item per task; on_done(i, item) is
 // called one at a time.

@@ -47,7 +47,7 @@ using Json = nlohmann::ordered_json;
 using Clock = std::chrono::steady_clock;
 
 constexpr int kTagRequest = 1;  // worker -> coordinator: {"threads", "final"?} then result lines
-constexpr int kTagWork = 2;     // coordinator -> worker: {"work": [[begin, end, seed?], ...]} or {"stop": true}
+constexpr int kTagWork = 2;     // coordinator -> worker: {"work": [[begin, end, seed...], ...]} or {"stop": true}
 
 [[noreturn]] void mpi_failed(int code, const std::string& what) {
     char text[MPI_MAX_ERROR_STRING];
@@ -90,7 +90,7 @@ Json work_json(const std::vector<engine::Work>& batch) {
     Json list = Json::array();
     for (const auto& w : batch) {
         Json item = Json::array({w.begin, w.end});
-        if (w.seed.valid()) item.push_back(w.seed.to_array());
+        for (const OrbitSeed& seed : w.seeds) item.push_back(seed.to_array());
         list.push_back(item);
     }
     Json j;
@@ -102,10 +102,10 @@ std::vector<engine::Work> work_of(const Json& j) {
     std::vector<engine::Work> out;
     for (const auto& item : j.at("work")) {
         engine::Work w{item.at(0).get<std::size_t>(), item.at(1).get<std::size_t>(), {}};
-        if (item.size() > 2) {
+        for (std::size_t s = 2; s < item.size(); ++s) {
             std::array<double, OrbitSeed::kSize> v{};
-            for (std::size_t k = 0; k < v.size(); ++k) v[k] = item.at(2).at(k).get<double>();
-            w.seed = OrbitSeed::from_array(v);
+            for (std::size_t k = 0; k < v.size(); ++k) v[k] = item.at(s).at(k).get<double>();
+            w.seeds.push_back(OrbitSeed::from_array(v));
         }
         out.push_back(w);
     }
@@ -128,6 +128,7 @@ void worker(const Study& s, const std::vector<Params>& points, const SweepOption
     eo.method = s.method;
     eo.threads = o.threads;
     eo.warm = chains.chain > 1;
+    eo.chain_axis = chains.axis;
     eo.evaluator = o.evaluator;
     eo.cancel = o.cancel;
     Json head;
@@ -223,6 +224,7 @@ private:
         eo.method = s_.method;
         eo.threads = o_.threads;
         eo.warm = chains_.chain > 1;
+        eo.chain_axis = chains_.axis;
         eo.evaluator = o_.evaluator;
         eo.cancel = &cancel_local_;
         const std::size_t want = 2 * static_cast<std::size_t>(worker_threads(o_.threads));

@@ -229,7 +229,11 @@ std::vector<Work> pending_work(const std::vector<ChainRange>& chains, const std:
         while (b < c.end && !results[b].is_null()) ++b;
         if (b == c.end) continue;
         Work w{b, c.end, {}};
-        if (warm && b > c.begin) w.seed = seeds[b - 1];
+        // The orbits of the chain's points before b, back to the last one without an
+        // orbit (as the uninterrupted run keeps them: evaluate_work).
+        if (warm)
+            for (std::size_t k = b; k > c.begin && w.seeds.size() < kPredictorSeeds && seeds[k - 1].valid(); --k)
+                w.seeds.insert(w.seeds.begin(), seeds[k - 1]);
         out.push_back(w);
     }
     return out;
@@ -241,16 +245,38 @@ void evaluate_work(const std::vector<Params>& points, const std::vector<Work>& w
     std::atomic<bool> failed{false};  // on_done threw: evaluate nothing more
     for_each_slot(work.size(), o.threads, [&](std::size_t k) {
         const Work& w = work[k];
-        OrbitSeed seed = w.seed;  // the orbit of the chain's previous point, if it converged
+        // The orbits of the chain's points before i, oldest first, and where they are
+        // along it: a point without an orbit (it failed) restarts the history.
+        std::vector<OrbitSeed> earlier = w.seeds;
+        std::vector<double> at;
+        const auto position = [&](std::size_t i) {
+            return o.chain_axis ? points[i].*o.chain_axis : static_cast<double>(i);
+        };
+        for (std::size_t j = 0; j < earlier.size(); ++j) at.push_back(position(w.begin - earlier.size() + j));
+        const auto keep = [&](std::size_t i, const OrbitSeed& s) {
+            if (!s.valid()) {
+                earlier.clear();
+                at.clear();
+                return;
+            }
+            if (earlier.size() == kPredictorSeeds) {
+                earlier.erase(earlier.begin());
+                at.erase(at.begin());
+            }
+            earlier.push_back(s);
+            at.push_back(position(i));
+        };
         for (std::size_t i = w.begin; i < w.end; ++i) {
             if ((o.cancel && o.cancel->load()) || failed.load()) break;
             if (o.skip && o.skip(i)) {
-                seed = o.warm && o.seed_of ? o.seed_of(i) : OrbitSeed{};
+                keep(i, o.warm && o.seed_of ? o.seed_of(i) : OrbitSeed{});
                 continue;
             }
+            OrbitSeed seed;
+            if (o.warm && !earlier.empty()) seed = predict_seed(earlier, at, position(i));
             const BatchItem item =
                 evaluate_one(points[i], o.method, o.warm && seed.valid() ? &seed : nullptr, o.warm, o.evaluator);
-            seed = item.seed;
+            keep(i, item.seed);
             const std::lock_guard lock(done_mutex);
             try {
                 on_done(i, item);
@@ -346,6 +372,7 @@ void evaluate_all(const std::vector<Params>& points, Method method, int threads,
     eo.method = method;
     eo.threads = threads;
     eo.warm = chains.chain > 1;
+    eo.chain_axis = chains.axis;
     eo.cancel = cancel;
     eo.skip = skip;
     eo.seed_of = chains.seed_of;
@@ -371,6 +398,7 @@ SweepRun run_sweep(const Study& s, const std::vector<Params>& points, const Swee
     eo.method = s.method;
     eo.threads = o.threads;
     eo.warm = chains.chain > 1;
+    eo.chain_axis = chains.axis;
     eo.evaluator = o.evaluator;
     eo.cancel = o.cancel;
     eo.skip = [&](std::size_t i) { return !run.results[i].is_null(); };

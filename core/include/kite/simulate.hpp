@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include <array>
+#include <span>
 #include <cstddef>
 #include <optional>
 #include <string>
@@ -109,12 +110,29 @@ struct OrbitSeed {
     // unknown. It saves the orbit method the finite differences of a cold start.
     std::array<double, kDim * kDim> jacobian{};
 
+    // A seed made by predict_seed: its estimated distance from the orbit, in the orbit
+    // method's scaled norm (each coordinate over the larger of its magnitude and 1);
+    // negative when unknown. A seed this close skips the method's coarse phase
+    // (docs/methods.md, "Warm starts"). Not part of to_array: a stored seed is a found orbit.
+    double predicted_error = -1.0;
+
     static constexpr std::size_t kSize = kDim + 1 + kDim * kDim;
     bool valid() const;
     std::array<double, kSize> to_array() const;
     // Throws std::invalid_argument unless every value is finite.
     static OrbitSeed from_array(const std::array<double, kSize>& a);
 };
+
+// A seed for the next point of a chain of evaluations: the orbits `earlier` (oldest
+// first, at most three used: the newest ones) were found at positions `at` along the
+// chain (a parameter's values), and the next point is at `next`. The section point and
+// the period are extrapolated by the polynomial through them (linear from two, quadratic
+// from three); the Jacobian is the newest one's. From three seeds, predicted_error is the
+// scaled distance between the quadratic and the linear extrapolation, which bounds the
+// quadratic's error where the orbit's dependence is smooth. A coordinate the newest two
+// share exactly (pinned by the mode: a shift that is over) is kept. With one seed, or
+// positions that do not differ, the newest seed itself.
+OrbitSeed predict_seed(std::span<const OrbitSeed> earlier, std::span<const double> at, double next);
 
 // Runs one evaluation. `p` must have passed finalize(). If `trace` is given, the rows of
 // the reported cycles (one orbit for `converged` and `orbit`, paper_cycles for `paper`)
@@ -138,6 +156,12 @@ Result simulate(const Params& p, Method method, std::vector<TraceRow>* trace, co
 enum class JacobianBy { variational, central_differences };
 std::optional<std::array<double, OrbitSeed::kDim * OrbitSeed::kDim>> return_map_jacobian(
     const Params& p, const std::array<double, OrbitSeed::kDim>& z, JacobianBy by, double step = 1e-5);
+
+// The right-hand sides one cycle of the orbit method's return map takes from the section
+// state z (Dormand-Prince at ode_rtol, as the reported cycle is integrated): a period's
+// worth of work, the unit `kite bench` counts an evaluation's cost in. Empty when the
+// cycle fails. `p` must have passed finalize().
+std::optional<long> return_map_cost(const Params& p, const std::array<double, OrbitSeed::kDim>& z);
 
 // Writes the trace as CSV with a header naming each column and its unit (angles in deg).
 void write_trace_csv(std::ostream& out, const std::vector<TraceRow>& rows);

@@ -43,7 +43,14 @@ struct Chains {
     std::size_t row = 1;
     std::size_t chain = 1;
     std::function<OrbitSeed(std::size_t)> seed_of;
-    static Chains of(const Study& s) { return {s.row_length(), s.chain_length(), {}}; }
+    // The parameter a chain moves along (the last axis), whose values place its points
+    // for the prediction of the next orbit; null: the points' indices.
+    double Params::*axis = nullptr;
+    static Chains of(const Study& s) {
+        Chains c{s.row_length(), s.chain_length(), {}};
+        if (c.chain > 1) c.axis = s.groups.back().axes.front().param->member;
+        return c;
+    }
 };
 
 void evaluate_all(const std::vector<Params>& points, Method method, int threads,
