@@ -385,32 +385,46 @@ WarmAgainstCold compare(const nlohmann::ordered_json& cold, const nlohmann::orde
     return out;
 }
 
-int run_bench_sweep(const std::string& method_text) {
+int run_bench_sweep(const std::string& method_text, int reps) {
     std::cout << "kite bench sweep: 100 points (4 V0 x 25 WLOAD), method " << method_text << ", " << omp_get_num_procs()
               << " cores; each point from rest (cold) and with warm-start chains of up to " << kWarmChain
-              << " points (warm)\n";
-    std::cout << "start  threads  seconds  points/s\n";
-    double rate[2][2] = {{0, 0}, {0, 0}};  // [warm][threads - 1]
+              << " points (warm); the fastest of " << reps << " runs, cold and warm alternated\n";
+    double best[2][2] = {{0, 0}, {0, 0}};  // [warm][threads - 1]: seconds
+    double rhs[2] = {0, 0};                // [warm]: right-hand sides per point
     bool identical = true;
     nlohmann::ordered_json grids[2];
-    for (const bool warm : {false, true}) {
-        const Study study = parse_study(bench_study_json(method_text, warm), "kite bench sweep");
-        const std::vector<Params> points = expand(study);
-        std::string first;
+    std::string first[2];
+    Study studies[2] = {parse_study(bench_study_json(method_text, false), "kite bench sweep"),
+                        parse_study(bench_study_json(method_text, true), "kite bench sweep")};
+    const std::vector<Params> points = expand(studies[0]);
+    for (int rep = 0; rep < reps; ++rep)
+        for (const bool warm : {false, true})
+            for (const int threads : {1, 2}) {
+                const Study& study = studies[warm];
+                SweepOptions so;
+                so.threads = threads;
+                const SweepRun run = run_sweep(study, points, so);
+                const std::string text = grid_text(study, points, run);
+                if (first[warm].empty()) first[warm] = text;
+                identical = identical && text == first[warm];
+                double& b = best[warm][threads - 1];
+                if (rep == 0 || run.seconds < b) b = run.seconds;
+                if (rep == 0 && threads == 2) {
+                    grids[warm] = grid_json(study, points, run)["points"];
+                    double total = 0.0;
+                    for (const auto& pt : grids[warm])
+                        if (pt["metrics"].contains("rhs_evaluations")) total += pt["metrics"]["rhs_evaluations"].get<double>();
+                    rhs[warm] = total / static_cast<double>(points.size());
+                }
+            }
+    double rate[2][2];
+    std::cout << "start  threads  seconds  points/s  rhs/point\n";
+    for (const bool warm : {false, true})
         for (const int threads : {1, 2}) {
-            SweepOptions so;
-            so.threads = threads;
-            const SweepRun run = run_sweep(study, points, so);
-            const std::string text = grid_text(study, points, run);
-            if (first.empty()) first = text;
-            identical = identical && text == first;
-            const double r = static_cast<double>(points.size()) / run.seconds;
-            rate[warm][threads - 1] = r;
-            std::printf("%-7s%-9d%-9s%s\n", warm ? "warm" : "cold", threads, fixed(run.seconds, 2).c_str(),
-                        fixed(r, 2).c_str());
-            if (threads == 2) grids[warm] = grid_json(study, points, run)["points"];
+            rate[warm][threads - 1] = static_cast<double>(points.size()) / best[warm][threads - 1];
+            std::printf("%-7s%-9d%-9s%-10s%s\n", warm ? "warm" : "cold", threads, fixed(best[warm][threads - 1], 3).c_str(),
+                        fixed(rate[warm][threads - 1], 1).c_str(), fixed(rhs[warm], 0).c_str());
         }
-    }
     const WarmAgainstCold cmp = compare(grids[0], grids[1]);
     std::ostringstream err;
     err.precision(2);
@@ -428,6 +442,7 @@ int run_bench_sweep(const std::string& method_text) {
 Command add_bench_sweep(CLI::App& bench) {
     struct Options {
         std::string method = "orbit";
+        int reps = 3;
         bool quiet = false;  // the report goes to stdout; nothing goes to stderr but errors
     };
     auto o = std::make_shared<Options>();
@@ -435,8 +450,11 @@ Command add_bench_sweep(CLI::App& bench) {
         "sweep", "Points per second of the sweep engine on one and on two threads (100 points), from rest and with "
         "warm starts, the ratios, and the warm grid's largest Cp difference from the cold one.");
     app->add_option("--method", o->method, "Evaluation method of the benchmark's points.")->capture_default_str();
+    app->add_option("--reps", o->reps, "Runs of each configuration, cold and warm alternated; the fastest counts.")
+        ->check(CLI::Range(1, 100))
+        ->capture_default_str();
     add_quiet_flag(*app, o->quiet);
-    return {app, [o] { return run_bench_sweep(o->method); }};
+    return {app, [o] { return run_bench_sweep(o->method, o->reps); }};
 }
 
 }  // namespace
