@@ -112,9 +112,10 @@ using StepLog = std::vector<LoggedStep>;
 
 // What a caller asks of a step besides the step: `interior` states sampled inside it
 // (Dormand-Prince only; at most kMaxInterior), and a record of it in `log`. A reported
-// cycle's extremes are located between its samples (Recorder::locate) and need none
-// inside the steps (kExtremeInterior); a transient's rainflow count takes the tension at
-// kMaxInterior points inside each step as well.
+// cycle's extremes are located between its samples (Recorder::locate), which needs one
+// inside each step (kExtremeInterior: with the step ends alone a sharp peak of L/D
+// between them can go unseen); a transient's rainflow count takes the tension at
+// kMaxInterior points inside each step.
 struct StepRequest {
     static constexpr int kMaxInterior = 3;
     static constexpr int kExtremeInterior = 1;

@@ -3,9 +3,10 @@
 //
 // `return_map` integrates one cycle, section point to section point. `OrbitSolver` is
 // one attempt of Newton's method, in named phases: a start (from rest, through the
-// start-up transient and a warm-up cycle, or from a seed), the first cycle with its
-// variational Jacobian, Newton's iterations (at a coarse tolerance, then at ode_rtol),
-// the stability check and the report. `run_orbit` (simulate.cpp) is the fallback policy
+// start-up transient and a warm-up cycle, or from a seed; a predicted seed close to its
+// orbit straight at ode_rtol), the first cycle with its variational Jacobian, Newton's
+// iterations (at a coarse tolerance, then at ode_rtol), the stability check and the
+// report. `run_orbit` (simulate.cpp) is the fallback policy
 // over such attempts: warm, then cold, then a march, then Newton again from the march.
 #pragma once
 
@@ -284,10 +285,10 @@ private:
         return std::nullopt;
     }
 
-    // A warm seed close to its orbit skips the coarse phase: the first cycle runs at
-    // ode_rtol, logged (it may be the one reported), and the seed's Jacobian (the
-    // neighbour's) gives the step. Far from it, the cycle is spent and the coarse phase
-    // starts as from any other seed.
+    // A warm seed predicted close to its orbit skips the coarse phase: the first cycle
+    // runs at ode_rtol with its variational equations (their J replaces the seed's, the
+    // neighbour's), logged (it may be the one reported). If its Newton step is longer than
+    // kWarmFineStart, the cycle is spent and the coarse phase starts as from any seed.
     std::optional<Attempt> fine_start() {
         for (int i = 0; i < kSectionDim; ++i) scale_[i] = std::max(std::abs(z_[i]), 1.0);
         set_fine();

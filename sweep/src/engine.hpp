@@ -49,7 +49,7 @@ struct Work {
     std::vector<OrbitSeed> seeds;
 };
 // What is left of `chains`: each chain from its first point without a result, with the
-// seed of the point before it (with warm starts).
+// orbits of the points before it (with warm starts), back to one without an orbit.
 std::vector<Work> pending_work(const std::vector<ChainRange>& chains, const std::vector<Json>& results,
                                const std::vector<OrbitSeed>& seeds, bool warm);
 

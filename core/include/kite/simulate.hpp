@@ -8,9 +8,9 @@
 #include <nlohmann/json.hpp>
 
 #include <array>
-#include <span>
 #include <cstddef>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -113,7 +113,7 @@ struct OrbitSeed {
     // A seed made by predict_seed: its estimated distance from the orbit, in the orbit
     // method's scaled norm (each coordinate over the larger of its magnitude and 1);
     // negative when unknown. A seed this close skips the method's coarse phase
-    // (docs/methods.md, "Warm starts"). Not part of to_array: a stored seed is a found orbit.
+    // (docs/methods.md, "Warm starts and OrbitSeed"). Not part of to_array: a stored seed is a found orbit.
     double predicted_error = -1.0;
 
     static constexpr std::size_t kSize = kDim + 1 + kDim * kDim;
