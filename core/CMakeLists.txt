@@ -4,7 +4,8 @@ add_library(kite_core
   src/params.cpp
   src/simulate.cpp
   src/transient.cpp
-  src/io.cpp)
+  src/io.cpp
+  src/polar.cpp)
 add_library(kite::core ALIAS kite_core)
 target_include_directories(kite_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(kite_core

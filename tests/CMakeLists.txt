@@ -19,7 +19,8 @@ add_executable(kite_tests
   test_repository.cpp
   test_scale.cpp
   test_site.cpp
-  test_site_cli.cpp)
+  test_site_cli.cpp
+  test_polar.cpp)
 target_link_libraries(kite_tests PRIVATE kite_test_main kite::core kite::sweep kite::optimize Catch2::Catch2
   kite::warnings)
 target_compile_definitions(kite_tests PRIVATE

@@ -1,6 +1,7 @@
 #include "kite/params.hpp"
 
 #include "kite/io.hpp"
+#include "kite/polar.hpp"
 #include "kite/wind.hpp"
 
 #include <algorithm>
@@ -9,6 +10,7 @@
 #include <charconv>
 #include <cstdint>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -152,6 +154,7 @@ const ParamInfo* find_param(std::string_view name) {
 std::vector<std::string> close_matches(std::string_view name) {
     std::vector<std::string_view> names;
     for (const auto& info : kRegistry) names.push_back(info.name);
+    names.push_back(kPolarKey);
     return close_matches(name, names);
 }
 
@@ -253,6 +256,11 @@ void apply_assignment(Params& p, std::string_view assignment) {
         throw InputError(source + ": expected NAME=VALUE, for example --set WLOAD=90");
     const std::string_view name = assignment.substr(0, eq);
     const std::string value_text(assignment.substr(eq + 1));
+    if (name == kPolarKey) {
+        if (value_text.empty()) throw InputError("--set polar: expected the path of a polar file (CSV)");
+        set_polar(p, value_text, "--set polar");
+        return;
+    }
     const ParamInfo* info = find_param(name);
     if (!info) unknown_name(name, "--set");
     if (info->kind == Kind::choice) {
@@ -270,11 +278,22 @@ void apply_assignment(Params& p, std::string_view assignment) {
     set_user(p, *info, value, "--set");
 }
 
-void apply_json(Params& p, const nlohmann::json& j, std::string_view source) {
+void apply_json(Params& p, const nlohmann::json& j, std::string_view source, const std::string& base_dir) {
     if (!j.is_object())
         throw InputError(std::string(source) + ": expected a JSON object of parameters {\"NAME\": number, ...}, got " +
                          j.type_name());
     for (const auto& [key, value] : j.items()) {
+        if (key == kPolarKey) {
+            if (value.is_null()) {
+                p.polar.reset();
+                continue;
+            }
+            if (!value.is_string() || value.get<std::string>().empty())
+                throw InputError(std::string(source) + ": polar must be the path of a polar file (a string) or null, got " +
+                                 value.type_name() + " " + value.dump());
+            set_polar(p, value.get<std::string>(), source, base_dir);
+            continue;
+        }
         const ParamInfo* info = find_param(key);
         if (!info) unknown_name(key, source);
         if (info->kind == Kind::choice) {
@@ -292,7 +311,18 @@ void apply_json(Params& p, const nlohmann::json& j, std::string_view source) {
 }
 
 void apply_file(Params& p, const std::string& path) {
-    apply_json(p, parse_json_text(read_text_file(path, "parameter file"), path), path);
+    apply_json(p, parse_json_text(read_text_file(path, "parameter file"), path), path,
+               std::filesystem::path(path).parent_path().string());
+}
+
+void set_polar(Params& p, const std::string& path, std::string_view source, const std::string& base_dir) {
+    const std::filesystem::path file = base_dir.empty() ? std::filesystem::path(path)
+                                                        : std::filesystem::path(base_dir) / path;
+    try {
+        p.polar = Polar::read(file.lexically_normal().string());
+    } catch (const InputError& e) {
+        throw InputError(std::string(source) + ": polar: " + e.what());
+    }
 }
 
 void finalize(Params& p, std::string_view source) {
@@ -332,6 +362,11 @@ nlohmann::ordered_json value_json(const ParamInfo& info, double value) {
 nlohmann::ordered_json to_json(const Params& p) {
     nlohmann::ordered_json j = nlohmann::ordered_json::object();
     for (const auto& info : kRegistry) j[std::string(info.name)] = value_json(info, get_user(p, info));
+    if (p.polar) {
+        std::error_code ec;
+        const auto abs = std::filesystem::absolute(p.polar->source(), ec);
+        j[std::string(kPolarKey)] = ec ? p.polar->source() : abs.lexically_normal().string();
+    }
     return j;
 }
 

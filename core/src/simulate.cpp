@@ -100,6 +100,7 @@ std::string_view status_name(Status s) {
         case Status::arm_out_of_range: return "arm_out_of_range";
         case Status::unstable_orbit: return "unstable_orbit";
         case Status::solver_failed: return "solver_failed";
+        case Status::alpha_out_of_range: return "alpha_out_of_range";
         case Status::non_finite: return "non_finite";
     }
     return "unknown";
@@ -333,8 +334,16 @@ Result run_counted(const Model& m, Method method, std::vector<TraceRow>* trace, 
                    OrbitSeed* out) {
     const KiteSystem sys(m);
     Stepper<KiteSystem> in(sys);
-    Result r = method == Method::orbit ? run_orbit(m, in, trace, warm, out)
-                                       : run_marching(m, in, method, trace, warm, out);
+    Result r;
+    try {
+        r = method == Method::orbit ? run_orbit(m, in, trace, warm, out) : run_marching(m, in, method, trace, warm, out);
+    } catch (const PolarRangeError& e) {
+        // An evaluation outside the polar's table ends the run (there is no value there).
+        r = Result{};
+        r.status = Status::alpha_out_of_range;
+        r.message = std::string(e.what()) + " at t = " + std::to_string(in.t()) + " s";
+        r.metrics.set("simulated_s", in.t());
+    }
     r.metrics.set("rhs_evaluations", static_cast<double>(sys.rhs_evaluations));
     return r;
 }
@@ -375,24 +384,32 @@ std::optional<std::array<double, OrbitSeed::kDim * OrbitSeed::kDim>> return_map_
     Budget budget;
     const Section z = to_section(z0);
     Cycle c{m};
-    if (return_map(m, in, budget, z, c, {Sampling::none, kInf, by == JacobianBy::variational})) return std::nullopt;
-    SectionMatrix J = SectionMatrix::Zero();
-    if (by == JacobianBy::variational) {
-        if (!c.has_J) return std::nullopt;
-        J = c.J;
-    } else {
-        Cycle cp{m}, cm{m};
-        for (int j = 0; j < OrbitSeed::kDim; ++j) {
-            if (c.z1[j] == z[j]) continue;  // pinned, as the orbit solver treats it
-            const double dz = step * std::max(std::abs(z[j]), 1.0);
-            Section zp = z, zm = z;
-            zp[j] += dz;
-            zm[j] -= dz;
-            if (return_map(m, in, budget, zp, cp) || return_map(m, in, budget, zm, cm)) return std::nullopt;
-            J.col(j) = (cp.z1 - cm.z1) / (2.0 * dz);
+    const auto jacobian = [&]() -> std::optional<std::array<double, OrbitSeed::kDim * OrbitSeed::kDim>> {
+        if (return_map(m, in, budget, z, c, {Sampling::none, kInf, by == JacobianBy::variational}))
+            return std::nullopt;
+        SectionMatrix J = SectionMatrix::Zero();
+        if (by == JacobianBy::variational) {
+            if (!c.has_J) return std::nullopt;
+            J = c.J;
+        } else {
+            Cycle cp{m}, cm{m};
+            for (int j = 0; j < OrbitSeed::kDim; ++j) {
+                if (c.z1[j] == z[j]) continue;  // pinned, as the orbit solver treats it
+                const double dz = step * std::max(std::abs(z[j]), 1.0);
+                Section zp = z, zm = z;
+                zp[j] += dz;
+                zm[j] -= dz;
+                if (return_map(m, in, budget, zp, cp) || return_map(m, in, budget, zm, cm)) return std::nullopt;
+                J.col(j) = (cp.z1 - cm.z1) / (2.0 * dz);
+            }
         }
+        return make_seed(z, 1.0, &J).jacobian;
+    };
+    try {
+        return jacobian();
+    } catch (const PolarRangeError&) {
+        return std::nullopt;  // a cycle left the polar's table
     }
-    return make_seed(z, 1.0, &J).jacobian;
 }
 
 void write_trace_csv(std::ostream& out, const std::vector<TraceRow>& rows) {

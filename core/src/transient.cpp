@@ -404,7 +404,13 @@ TransientResult run_transient(const Params& p, const WindHistory& wind, double m
         const double t_stop = sys.after_jump ? t_end : std::min(t_end, jump);
         detail::EventMask fired = 0;
         detail::NoPayload none;
-        if (auto bad = detail::checked_step(in, t_stop, req, none, fired)) {
+        std::optional<Failure> bad;
+        try {
+            bad = detail::checked_step(in, t_stop, req, none, fired);
+        } catch (const PolarRangeError& e) {
+            bad = Failure{Status::alpha_out_of_range, std::string(e.what()) + " at t = " + num(in.t()) + " s"};
+        }
+        if (bad) {
             failed = bad;
             break;
         }

@@ -13,6 +13,11 @@ namespace kite::cli {
 
 namespace {
 
+// The polar file's line: not a number, so not in the registry (params.hpp, kPolarKey).
+constexpr const char* kPolarText =
+    "polar file: the kite's CL and CD against alpha_eff (columns alpha_deg, CL, CD) in place of Eqs. 5-6; "
+    "a path relative to the file that gives it";
+
 int run_params(bool as_json) {
     const Params defaults;
     if (as_json) {
@@ -34,6 +39,8 @@ int run_params(bool as_json) {
             e["description"] = info.description;
             list.push_back(e);
         }
+        list.push_back({{"name", kPolarKey}, {"unit", "path"}, {"default", nullptr}, {"file", true},
+                        {"group", "kite"}, {"description", kPolarText}});
         std::cout << list.dump(2) << '\n';
         return kExitOk;
     }
@@ -65,6 +72,8 @@ int run_params(bool as_json) {
                   << default_text(info)
                   << std::setw(range_col) << range_text(info) << info.description << '\n';
     }
+    std::cout << "\n[polar table]\n  " << std::setw(name_col) << kPolarKey << std::setw(9) << "path"
+              << std::setw(default_col) << "none" << std::setw(range_col) << "a CSV file" << kPolarText << '\n';
     std::cout << "\nColumns: name, unit, default, valid range (or the names allowed), description. Angles are in "
                  "degrees.\n";
     return kExitOk;

@@ -40,6 +40,12 @@ void add_design_options(CLI::App& app, std::string& params_file, std::vector<std
         ->type_name("NAME=VALUE")
         ->allow_extra_args(false)
         ->take_all();
+    // After --set, so that its values join the list --set has filled.
+    app.add_option_function<std::string>(
+           "--polar", [&sets](const std::string& file) { sets.push_back(std::string(kPolarKey) + "=" + file); },
+           "CSV file of the kite's CL and CD against its effective angle of attack (columns alpha_deg, CL, CD; "
+           "docs/formats.md), in place of Eqs. 5-6; the same as --set polar=FILE after the other --set options.")
+        ->type_name("FILE.csv");
 }
 
 Params read_design(const std::string& params_file, const std::vector<std::string>& sets,

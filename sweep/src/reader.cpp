@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <sstream>
 
 namespace kite::reader {
@@ -124,7 +125,8 @@ double parameter_value(const Json& j, const Where& w, const ParamInfo& info) {
 
 void apply_parameters(Params& p, const Json& j, const Where& w) {
     object(j, w, "a JSON object of parameters {\"NAME\": number, ...}");
-    apply_json(p, nlohmann::json::parse(j.dump()), w.text());
+    // A polar path in it is relative to the study file's directory.
+    apply_json(p, nlohmann::json::parse(j.dump()), w.text(), std::filesystem::path(w.source()).parent_path().string());
 }
 
 std::vector<std::string> method_names() {

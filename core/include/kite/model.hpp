@@ -5,6 +5,7 @@
 
 #include "kite/fastmath.hpp"
 #include "kite/params.hpp"
+#include "kite/polar.hpp"
 #include "kite/wind.hpp"
 
 #include <Eigen/Core>
@@ -80,6 +81,7 @@ struct Model {
     double mK;          // kite mass WK/g
     double cl_slope;    // a0 / (1 + a0/(pi AR)), Eq. 5
     double k_induced;   // 1/(pi AR e0), Eq. 6
+    const Polar* polar; // the polar table in place of Eqs. 5-6, or nullptr (p.polar keeps it)
     double inv_I_idle;  // 1/IAD
     double inv_I_eng;   // 1/(IAD + n^2 IF)
     double load_torque; // WLOAD RF
@@ -99,6 +101,7 @@ struct Model {
           mK(params.WK / params.g),
           cl_slope(params.a0 / (1.0 + params.a0 / (std::numbers::pi * params.AR))),
           k_induced(1.0 / (std::numbers::pi * params.AR * params.e0)),
+          polar(p.polar.get()),
           inv_I_idle(1.0 / IAD),
           inv_I_eng(1.0 / (IAD + n * n * params.IF)),
           load_torque(params.WLOAD * params.RF),
@@ -138,7 +141,7 @@ struct Aux {
     double gamma;  // relative wind angle below the horizontal (Eq. 23), rad
     double alpha;  // geometric angle of attack, rad
     double alpha_eff; // alpha - gamma, rad
-    double CL, CD; // Eqs. 5-6
+    double CL, CD; // Eqs. 5-6, or the polar's
     double FLK, FDK; // Eqs. 7-8
     double Ft;     // tether tension (Eq. 4), N
     double M;      // moment about B without the chain (Eq. 10), N m
@@ -197,11 +200,16 @@ struct Angles {
     const double c_g = a.VR > 0.0 ? wx * inv_VR : 1.0;
     const double s_g = a.VKz * inv_VR;
 
-    // Aerodynamics (Eqs. 5-8).
+    // Aerodynamics (Eqs. 5-8; a polar table replaces Eqs. 5-6, and throws PolarRangeError
+    // outside its range).
     a.alpha = m.alpha(mode, t_ramp);
     a.alpha_eff = a.alpha - a.gamma;
-    a.CL = m.cl_slope * (a.alpha_eff - p.alpha_L0);
-    a.CD = p.CD0 + a.CL * a.CL * m.k_induced;
+    if (m.polar) [[unlikely]] {
+        m.polar->coefficients(a.alpha_eff, a.CL, a.CD);
+    } else {
+        a.CL = m.cl_slope * (a.alpha_eff - p.alpha_L0);
+        a.CD = p.CD0 + a.CL * a.CL * m.k_induced;
+    }
     const double q = g.half_rho_A * a.VR * a.VR;
     a.FLK = q * a.CL;
     a.FDK = q * a.CD;
@@ -281,13 +289,23 @@ enum PartialIndex : int { D_TH = 0, D_OM, D_PHI, D_V2A, D_ALPHA };
     const double q = g.half_rho_A * (a.VR * a.VR);
     const double P = -a.FDK * s_pg + a.FLK * c_pg, Q = a.FDK * c_pg + a.FLK * s_pg;
     // d gamma = (wx dVKz - VKz dwx) / VR^2, dq = rho AK (wx dwx + VKz dVKz),
-    // dCL = cl_slope (dalpha - dgamma), dCD = 2 CL k dCL, d(phi + gamma) = dphi + dgamma.
+    // dCL = cl_slope (dalpha - dgamma), dCD = 2 CL k dCL, d(phi + gamma) = dphi + dgamma;
+    // with a polar, dCL = CL'(alpha_eff) (dalpha - dgamma), dCD = CD'(alpha_eff) (dalpha - dgamma).
     const double inv_VR2 = inv_VR * inv_VR;
     const double gam_wx = -wz * inv_VR2, gam_wz = wx * inv_VR2;
     const double rho_A = 2.0 * g.half_rho_A;
-    const double dCD_dCL = 2.0 * a.CL * m.k_induced;
-    const double Pq = rho_A * (a.CL * c_pg - a.CD * s_pg), PL = m.cl_slope * q * (c_pg - dCD_dCL * s_pg);
-    const double Qq = rho_A * (a.CD * c_pg + a.CL * s_pg), QL = m.cl_slope * q * (s_pg + dCD_dCL * c_pg);
+    const double Pq = rho_A * (a.CL * c_pg - a.CD * s_pg), Qq = rho_A * (a.CD * c_pg + a.CL * s_pg);
+    double PL, QL;  // dP/dalpha_eff, dQ/dalpha_eff
+    if (m.polar) [[unlikely]] {
+        double dCL, dCD;
+        m.polar->slopes(a.alpha_eff, dCL, dCD);
+        PL = q * (dCL * c_pg - dCD * s_pg);
+        QL = q * (dCL * s_pg + dCD * c_pg);
+    } else {
+        const double dCD_dCL = 2.0 * a.CL * m.k_induced;
+        PL = m.cl_slope * q * (c_pg - dCD_dCL * s_pg);
+        QL = m.cl_slope * q * (s_pg + dCD_dCL * c_pg);
+    }
     // By wx, VKz and alpha, and phi through phi + gamma.
     const double P_wx = Pq * wx - (PL + Q) * gam_wx, P_wz = Pq * wz - (PL + Q) * gam_wz;
     const double Q_wx = Qq * wx - (QL - P) * gam_wx, Q_wz = Qq * wz - (QL - P) * gam_wz;

@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <memory>
 #include <numbers>
 #include <span>
 #include <stdexcept>
@@ -18,6 +19,12 @@
 namespace kite {
 
 inline constexpr double deg = std::numbers::pi / 180.0;  // one degree in radians
+
+class Polar;  // polar.hpp
+// The one parameter that is not a number: the path of a polar file (polar.hpp), whose table
+// of CL and CD against alpha_eff replaces Eqs. 5-6. Not in registry(): files, --set and
+// `kite params` name it with this key.
+inline constexpr std::string_view kPolarKey = "polar";
 
 // Defaults are the paper's baseline (Table 2, with the signs restored as docs/model.md explains).
 // Angles are stored in radians.
@@ -95,6 +102,8 @@ struct Params {
 
     // True while IAD follows Eq. 14; setting IAD through the registry clears it.
     bool IAD_from_eq14 = true;
+    // The polar table in place of Eqs. 5-6 (kPolarKey), or none: the paper's laws.
+    std::shared_ptr<const Polar> polar;
 };
 
 // Eq. 14: IAD = (1/12)(WDA/g)(2 RA)^2 + (WCTR/g) RCTR^2, WDA = WBA + WDB.
@@ -158,12 +167,17 @@ void set_user(Params& p, const ParamInfo& info, double value, std::string_view s
 // Same, by name; an unknown name is an InputError listing close matches.
 void set_user(Params& p, std::string_view name, double value, std::string_view source);
 
-// Applies "NAME=VALUE" (the `--set` option).
+// Applies "NAME=VALUE" (the `--set` option); polar=FILE reads a polar file.
 void apply_assignment(Params& p, std::string_view assignment);
-// Applies a flat JSON object {"NAME": number, ...}; `source` names the file.
-void apply_json(Params& p, const nlohmann::json& j, std::string_view source);
-// Reads and applies a parameter file.
+// Applies a flat JSON object {"NAME": number, ...}; `source` names the file. A "polar" key
+// holds a polar file's path (or null: none), relative to `base_dir` (empty: the working
+// directory).
+void apply_json(Params& p, const nlohmann::json& j, std::string_view source, const std::string& base_dir = "");
+// Reads and applies a parameter file (a polar path in it is relative to its directory).
 void apply_file(Params& p, const std::string& path);
+// Reads the polar file at `path` (relative to `base_dir`) into p.polar; InputError names
+// `source`, the file and the fault.
+void set_polar(Params& p, const std::string& path, std::string_view source, const std::string& base_dir = "");
 
 // Cross-parameter checks and derived values, run once after all inputs are applied:
 // recomputes IAD from Eq. 14 unless it was set, checks theta_asc < theta_dsc and that
@@ -175,7 +189,8 @@ void finalize(Params& p, std::string_view source = "parameters");
 // name; anything else as a double.
 nlohmann::ordered_json value_json(const ParamInfo& info, double value);
 
-// Every parameter by name, interface units, registry order (integers as integers).
+// Every parameter by name, interface units, registry order (integers as integers); then
+// "polar" with the polar file's absolute path when there is one.
 nlohmann::ordered_json to_json(const Params& p);
 
 }  // namespace kite

@@ -53,6 +53,7 @@ enum class Status {
     arm_out_of_range,   // arm angle reached +-90 deg: past vertical
     unstable_orbit,     // orbit method: a periodic orbit exists but is unstable (a multiplier beyond 1)
     solver_failed,      // the adaptive integrator cannot meet its tolerance (its step size vanished)
+    alpha_out_of_range, // the effective angle of attack left the polar's table (polar.hpp)
     non_finite,         // the state became NaN or infinite (keep last: the help text lists up to it)
 };
 std::string_view status_name(Status s);

@@ -1,0 +1,346 @@
+// Polar files: the table of CL and CD against alpha_eff that replaces Eqs. 5-6 (polar.hpp):
+// the interpolant, the file's checks, the model with a table, and the commands that take one.
+#include "support.hpp"
+
+#include "kite/model.hpp"
+#include "kite/params.hpp"
+#include "kite/polar.hpp"
+#include "kite/simulate.hpp"
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
+
+using kite::deg;
+using kite::InputError;
+using kite::Params;
+using kite::Polar;
+using namespace kite_test;
+
+namespace {
+
+template <class F>
+std::string error_of(F&& f) {
+    try {
+        f();
+    } catch (const InputError& e) {
+        return e.what();
+    }
+    return "";
+}
+
+fs::path polar_dir() {
+    static const fs::path d = scratch("polar");
+    return d;
+}
+
+std::string write_file(const std::string& name, const std::string& text) {
+    const fs::path path = polar_dir() / name;
+    fs::create_directories(path.parent_path());
+    std::ofstream(path) << text;
+    return path.string();
+}
+
+// The paper's laws (Eqs. 5-6) at the parameters of `p`, as a polar file's text: every
+// `step` deg over [from, to].
+std::string paper_law_table(const Params& p, double from, double to, double step) {
+    const kite::Model m(p);
+    std::ostringstream s;
+    s.precision(17);
+    s << "alpha_deg,CL,CD\n";
+    const int n = static_cast<int>(std::lround((to - from) / step));
+    for (int k = 0; k <= n; ++k) {
+        const double a = from + step * k;
+        const double cl = m.cl_slope * (a * deg - p.alpha_L0);
+        s << a << ',' << cl << ',' << p.CD0 + cl * cl * m.k_induced << '\n';
+    }
+    return s.str();
+}
+
+double metric(const kite::Result& r, const char* name) { return r.metrics.get(name).value_or(std::nan("")); }
+
+const std::string kStallPolar = std::string(KITE_SOURCE_DIR) + "/studies/polar/stall_example.csv";
+
+}  // namespace
+
+TEST_CASE("PCHIP reproduces straight lines, keeps monotone data monotone and has a continuous slope", "[polar]") {
+    // A line: the interpolant is the line, and its slope the line's.
+    const auto line = Polar::from_table({-10, -4, 0, 3, 10}, {-0.7, -0.1, 0.3, 0.6, 1.3}, {0.1, 0.1, 0.1, 0.1, 0.1},
+                                        "line");
+    for (double a = -10.0; a <= 10.0; a += 0.37) {
+        double cl, cd, dcl, dcd;
+        line->coefficients(a * deg, cl, cd);
+        line->slopes(a * deg, dcl, dcd);
+        CHECK(cl == Approx(0.3 + 0.1 * a).margin(1e-14));
+        CHECK(dcl == Approx(0.1 / deg).epsilon(1e-12));
+        CHECK(cd == Approx(0.1).margin(1e-15));
+        CHECK(dcd == Approx(0.0).margin(1e-12));
+    }
+    // A step with a flat top and a peak: no value leaves the range of its two rows (no
+    // overshoot), the table's values at the rows, and the slope continuous at every row.
+    const std::vector<double> x{0, 1, 2, 3, 4, 6, 7, 9}, y{0, 0, 0.1, 1, 1, 1.2, 0.5, 0.45};
+    const auto step = Polar::from_table(x, y, y, "step");
+    for (std::size_t i = 0; i + 1 < x.size(); ++i) {
+        const double lo = std::min(y[i], y[i + 1]), hi = std::max(y[i], y[i + 1]);
+        for (int k = 0; k <= 20; ++k) {
+            double cl, cd;
+            step->coefficients((x[i] + (x[i + 1] - x[i]) * k / 20.0) * deg, cl, cd);
+            CHECK(cl >= lo - 1e-15);
+            CHECK(cl <= hi + 1e-15);
+        }
+        double cl, cd;
+        step->coefficients(x[i] * deg, cl, cd);
+        CHECK(cl == Approx(y[i]).margin(1e-15));
+    }
+    for (std::size_t i = 1; i + 1 < x.size(); ++i) {
+        const double e = 1e-9;
+        double left, right, d;
+        step->slopes(x[i] * deg - e, left, d);
+        step->slopes(x[i] * deg + e, right, d);
+        INFO("row " << i);  // slopes of order 1/h = 57; a jump would be of that order
+        CHECK(left == Approx(right).margin(1e-3));
+    }
+    // The slope is the value's derivative (central differences inside an interval).
+    for (double a = 0.3; a < 9.0; a += 0.5) {
+        const double h = 1e-6;
+        double p, m, d, dcl, dcd;
+        step->coefficients(a * deg + h, p, d);
+        step->coefficients(a * deg - h, m, d);
+        step->slopes(a * deg, dcl, dcd);
+        CHECK(dcl == Approx((p - m) / (2 * h)).margin(1e-6));
+    }
+    // Uneven rows are found by bisection, even ones by division: both the same interpolant.
+    std::vector<double> xs, ys, cds;
+    for (int k = 0; k <= 40; ++k) {
+        xs.push_back(-10 + 0.5 * k);
+        ys.push_back(std::sin(0.3 * k));
+        cds.push_back(1.0 + ys.back());
+    }
+    const auto even = Polar::from_table(xs, ys, cds, "even");
+    xs.insert(xs.begin() + 1, -9.75);  // one row more, far from 5.1 deg: PCHIP's slopes are local
+    ys.insert(ys.begin() + 1, 0.0);
+    cds.insert(cds.begin() + 1, 1.0);
+    const auto uneven = Polar::from_table(xs, ys, cds, "uneven");
+    double c1, c2, d;
+    even->coefficients(5.1 * deg, c1, d);
+    uneven->coefficients(5.1 * deg, c2, d);
+    CHECK(c1 == Approx(c2).margin(1e-15));
+}
+
+TEST_CASE("A polar file's faults are input errors that name the file, the line and what is allowed", "[polar]") {
+    const auto parse = [](const std::string& text) { return error_of([&] { (void)Polar::parse(text, "p.csv"); }); };
+    CHECK(parse("# only a comment\n") == "p.csv: no header; a polar file starts with the columns alpha_deg, CL and CD");
+    CHECK_THAT(parse("alpha_deg,CL,Cd\n0,0.1,0.1\n1,0.2,0.1\n"),
+               Catch::Contains("p.csv: line 1: the header has no column 'CD'; did you mean 'Cd'"));
+    CHECK_THAT(parse("alpha_deg,CL\n0,0.1\n"), Catch::Contains("no column 'CD'"));
+    CHECK_THAT(parse("alpha_deg,CL,CD,CL\n0,0.1,0.1,0\n"), Catch::Contains("the column 'CL' appears 2 times"));
+    CHECK(parse("alpha_deg,CL,CD\n0,0.1,0.1\n2,0.3,0.1\n2,0.4,0.1\n") ==
+          "p.csv: line 4: alpha_deg = 2 does not strictly increase (the row before has 2)");
+    CHECK(parse("alpha_deg,CL,CD\n0,0.1,0.1\n# a comment\n\n-1,0.3,0.1\n") ==
+          "p.csv: line 5: alpha_deg = -1 does not strictly increase (the row before has 0)");
+    CHECK(parse("alpha_deg,CL,CD\n0,nan,0.1\n1,0.2,0.1\n") == "p.csv: line 2: CL = 'nan' is not a finite number");
+    CHECK(parse("alpha_deg,CL,CD\n0,0.1,inf\n1,0.2,0.1\n") == "p.csv: line 2: CD = 'inf' is not a finite number");
+    CHECK(parse("alpha_deg,CL,CD\n0,0.1,\n") == "p.csv: line 2: CD = '' is not a finite number");
+    CHECK(parse("alpha_deg,CL,CD\n0,0.1x,0.1\n") == "p.csv: line 2: CL = '0.1x' is not a finite number");
+    CHECK(parse("alpha_deg,CL,CD\n0,0.1\n") == "p.csv: line 2: 2 fields, but the header has 3");
+    CHECK(parse("alpha_deg,CL,CD\n0,0.1,0.1\n") == "p.csv: 1 row; a polar needs at least 2");
+    CHECK(parse("alpha_deg,CL,CD\n") == "p.csv: 0 rows; a polar needs at least 2");
+    CHECK(parse("alpha_deg,CL,CD\n0,0.1,0.1\n1,0.2,-0.01\n") ==
+          "p.csv: line 3: CD = -0.01 is negative; drag is never below 0");
+    CHECK(parse("alpha_deg,CL,CD\n-181,0.1,0.1\n1,0.2,0.1\n") ==
+          "p.csv: line 2: alpha_deg = -181 is out of range; allowed [-180, 180] deg");
+    // Columns in any order, others ignored, spaces and CRLF line ends allowed.
+    const auto p = Polar::parse("CD, note ,alpha_deg, CL\r\n0.1,a,-1,0.0\r\n0.2,b,1,0.5\r\n", "p.csv");
+    double cl, cd;
+    p->coefficients(1 * deg, cl, cd);
+    CHECK(cl == 0.5);
+    CHECK(cd == 0.2);
+
+    // Through parameter files, --set and the missing file.
+    Params q;
+    const std::string missing = (polar_dir() / "missing.csv").string();
+    CHECK_THAT(error_of([&] { kite::set_polar(q, missing, "d.json"); }),
+               Catch::StartsWith("d.json: polar: " + missing + ": cannot open the polar file"));
+    CHECK_THAT(error_of([&] { kite::apply_json(q, nlohmann::json::parse(R"({"polar": 3})"), "d.json"); }),
+               Catch::Contains("d.json: polar must be the path of a polar file (a string) or null, got number 3"));
+    CHECK_THAT(error_of([&] { kite::apply_assignment(q, "polar="); }), Catch::Contains("--set polar: expected the path"));
+    CHECK_THAT(error_of([&] { kite::apply_assignment(q, "polr=x.csv"); }), Catch::Contains("did you mean 'polar'?"));
+    CHECK(q.polar == nullptr);
+}
+
+TEST_CASE("A parameter file's polar path is relative to the file; to_json gives it back absolute", "[polar]") {
+    write_file("designs/tables/lin.csv", "alpha_deg,CL,CD\n-60,-1,0.2\n60,1,0.2\n");
+    const std::string design = write_file("designs/d.json", R"({"polar": "tables/lin.csv", "WLOAD": 70})");
+    Params p;
+    kite::apply_file(p, design);
+    REQUIRE(p.polar != nullptr);
+    CHECK(p.polar->rows() == 2);
+    const auto j = kite::to_json(p);
+    const fs::path abs = fs::absolute(polar_dir() / "designs" / "tables" / "lin.csv").lexically_normal();
+    CHECK(j["polar"] == abs.string());
+    // Read back from anywhere, the absolute path finds the same table; null removes it.
+    Params q;
+    kite::apply_json(q, nlohmann::json::parse(j.dump()), "round trip", "/nonexistent");
+    REQUIRE(q.polar != nullptr);
+    CHECK(q.polar->source() == abs.string());
+    kite::apply_json(q, nlohmann::json::parse(R"({"polar": null})"), "f.json");
+    CHECK(q.polar == nullptr);
+    CHECK_FALSE(kite::to_json(q).contains("polar"));
+}
+
+TEST_CASE("A polar of the paper's own laws gives the built-in model's orbit, Jacobian and cp", "[polar]") {
+    Params lin;
+    kite::finalize(lin);
+    Params tab = lin;
+    tab.polar = Polar::parse(paper_law_table(lin, -60.0, 60.0, 0.25), "paper_law.csv");
+    for (const char* load : {"WLOAD=40", "WLOAD=80"}) {
+        Params a = lin, b = tab;
+        kite::apply_assignment(a, load);
+        kite::apply_assignment(b, load);
+        kite::OrbitSeed sa, sb;
+        const auto ra = kite::simulate(a, kite::Method::orbit, nullptr, nullptr, &sa);
+        const auto rb = kite::simulate(b, kite::Method::orbit, nullptr, nullptr, &sb);
+        INFO(load << ": " << rb.message);
+        REQUIRE(ra.status == kite::Status::converged);
+        REQUIRE(rb.status == kite::Status::converged);
+        CHECK(std::abs(metric(rb, "cp") - metric(ra, "cp")) <= 1e-4 * metric(ra, "cp"));
+        CHECK(metric(rb, "period_s") == Approx(metric(ra, "period_s")).epsilon(1e-4));
+        // Newton's method took its Jacobian from the variational equations both ways, in as
+        // many iterations give or take one.
+        CHECK(std::abs(metric(rb, "orbit_iterations") - metric(ra, "orbit_iterations")) <= 1);
+        // The variational equations with the table's slopes: the map's Jacobian, as central
+        // differences of the map give it (at a tight tolerance, as test_orbit checks it).
+        // The table's field is C1 but not C2 (its second derivative jumps at every row), so
+        // the adaptive steps, and the map at 1e-10 with them, vary unevenly with the state:
+        // the differences carry noise of about 1e-9 / step (docs/model.md), and take a
+        // step of 1e-4 where the smooth law's take 1e-5.
+        REQUIRE(kite::return_map_jacobian(b, sb.z, kite::JacobianBy::variational).has_value());
+        b.ode_rtol = b.ode_atol = 1e-10;
+        const auto var = kite::return_map_jacobian(b, sb.z, kite::JacobianBy::variational);
+        const auto fd = kite::return_map_jacobian(b, sb.z, kite::JacobianBy::central_differences, 1e-4);
+        REQUIRE(var.has_value());
+        REQUIRE(fd.has_value());
+        double diff = 0.0, size = 1.0;
+        for (std::size_t i = 0; i < var->size(); ++i) {
+            diff = std::max(diff, std::abs((*var)[i] - (*fd)[i]));
+            size = std::max(size, std::abs((*fd)[i]));
+        }
+        CHECK(diff / size < 1e-5);
+    }
+}
+
+TEST_CASE("Outside the polar's table the run ends with alpha_out_of_range, naming alpha_eff and the range", "[polar]") {
+    Params p;
+    kite::set_polar(p, write_file("narrow.csv", "alpha_deg,CL,CD\n-5,-0.1,0.1\n0,0.3,0.11\n5,0.6,0.14\n"), "test");
+    kite::finalize(p);
+    for (const auto method : {kite::Method::orbit, kite::Method::paper, kite::Method::transient}) {
+        const auto r = kite::simulate(p, method);
+        INFO(r.message);
+        CHECK(r.status == kite::Status::alpha_out_of_range);
+        CHECK_THAT(r.message, Catch::Contains("alpha_eff = ") &&
+                                  Catch::Contains(" deg is outside the polar's range [-5, 5] deg (") &&
+                                  Catch::Contains("narrow.csv) at t = "));
+        if (method != kite::Method::transient) CHECK(r.metrics.get("rhs_evaluations").has_value());
+        CHECK_FALSE(r.metrics.get("cp").has_value());
+    }
+    CHECK(kite::status_name(kite::Status::alpha_out_of_range) == "alpha_out_of_range");
+    CHECK_FALSE(kite::is_success(kite::Status::alpha_out_of_range));
+}
+
+TEST_CASE("With the stalled example polar, CL falls past the stall angle in the trace", "[polar]") {
+    // At alpha_asc = 16 deg and a load of 100 N the stalled kite has no periodic orbit
+    // (docs/model.md): the paper's procedure, which reports its 15 cycles whatever they
+    // are, shows it swinging past the stall into deep stall and back.
+    Params p;
+    kite::set_polar(p, kStallPolar, "test");
+    kite::apply_assignment(p, "alpha_asc=16");
+    kite::apply_assignment(p, "WLOAD=100");
+    kite::finalize(p);
+    std::vector<kite::TraceRow> trace;
+    const auto r = kite::simulate(p, kite::Method::paper, &trace);
+    INFO(r.message);
+    REQUIRE(r.status == kite::Status::completed);
+    REQUIRE(trace.size() > 1000);
+    const auto top = std::max_element(trace.begin(), trace.end(), [](const auto& a, const auto& b) { return a.CL < b.CL; });
+    // The largest CL of the record is the table's maximum (0.861 at 9.5 deg)...
+    CHECK(top->CL == Approx(0.861).margin(0.002));
+    CHECK(top->alpha_eff / deg == Approx(9.5).margin(0.25));
+    // ... and past it, CL falls: rows 3 deg beyond with CL at least 0.2 lower.
+    bool fell = false;
+    for (const auto& row : trace)
+        if (row.alpha_eff > top->alpha_eff + 3 * deg && row.CL < top->CL - 0.2) fell = true;
+    CHECK(fell);
+    // Every row's coefficients are the table's at its alpha_eff.
+    for (const auto& row : trace) {
+        double cl, cd;
+        p.polar->coefficients(row.alpha_eff, cl, cd);
+        CHECK(row.CL == Approx(cl).margin(1e-12));
+        CHECK(row.CD == Approx(cd).margin(1e-12));
+    }
+    // The linear model of the same design, which never stalls, has an orbit with more power.
+    Params lin;
+    kite::apply_assignment(lin, "alpha_asc=16");
+    kite::apply_assignment(lin, "WLOAD=100");
+    kite::finalize(lin);
+    const auto rl = kite::simulate(lin, kite::Method::orbit);
+    REQUIRE(rl.status == kite::Status::converged);
+    CHECK(metric(rl, "cp") > 1.5 * metric(r, "cp"));
+}
+
+TEST_CASE("kite simulate and kite sweep take a polar; bad polar input exits 2 naming it", "[polar][cli]") {
+    const fs::path d = scratch("polar_cli");
+    fs::create_directories(d / "designs");
+    fs::copy_file(kStallPolar, d / "designs" / "stall.csv");
+    std::ofstream(d / "designs" / "stall.json") << R"({"polar": "stall.csv", "WLOAD": 60, "alpha_asc": 16})";
+    // --polar, and a parameter file's polar relative to the file, not the working directory.
+    const Run a = run_kite("simulate --polar designs/stall.csv --set WLOAD=60 --set alpha_asc=16 --quiet", d);
+    REQUIRE(a.status == 0);
+    const Run b = run_kite("simulate designs/stall.json --quiet", d);
+    REQUIRE(b.status == 0);
+    const auto ja = nlohmann::json::parse(a.out), jb = nlohmann::json::parse(b.out);
+    CHECK(ja["metrics"]["cp"] == jb["metrics"]["cp"]);
+    CHECK(ja["parameters"]["polar"] == fs::absolute(d / "designs" / "stall.csv").lexically_normal().string());
+    const Run lin = run_kite("simulate --set WLOAD=60 --set alpha_asc=16 --quiet", d);
+    REQUIRE(lin.status == 0);
+    CHECK(nlohmann::json::parse(lin.out)["metrics"]["cp"] != ja["metrics"]["cp"]);
+    CHECK_FALSE(nlohmann::json::parse(lin.out)["parameters"].contains("polar"));
+
+    // Bad input: exit 2, one line naming the file and the fault; nothing written.
+    std::ofstream(d / "bad.csv") << "alpha_deg,CL,CD\n0,0.1,0.1\n0,0.2,0.1\n";
+    const Run e1 = run_kite("simulate --polar bad.csv --output out.json", d);
+    CHECK(e1.status == 2);
+    CHECK_THAT(e1.err, Catch::Contains("bad.csv: line 3: alpha_deg = 0 does not strictly increase"));
+    CHECK_FALSE(fs::exists(d / "out.json"));
+    const Run e2 = run_kite("simulate --polar none.csv", d);
+    CHECK(e2.status == 2);
+    CHECK_THAT(e2.err, Catch::Contains("none.csv: cannot open the polar file"));
+    const Run e3 = run_kite("transient --polar none.csv", d);
+    CHECK(e3.status == 2);
+    CHECK_THAT(e3.err, Catch::Contains("none.csv: cannot open the polar file"));
+
+    // A study's base: its path relative to the study file; a bad one names the study's key.
+    std::ofstream(d / "designs" / "sweep.json")
+        << R"({"name": "s", "base": {"polar": "stall.csv", "alpha_asc": 16}, "axes": [{"parameter": "WLOAD", "values": [60]}]})";
+    const Run s = run_kite("sweep designs/sweep.json --output s.json --quiet", d);
+    REQUIRE(s.status == 0);
+    CHECK(nlohmann::json::parse(slurp(d / "s.json"))["points"][0]["metrics"]["cp"] == ja["metrics"]["cp"]);
+    std::ofstream(d / "designs" / "sweep_bad.json")
+        << R"({"name": "s", "base": {"polar": "bad.csv"}, "axes": [{"parameter": "WLOAD", "values": [60]}]})";
+    const Run se = run_kite("sweep designs/sweep_bad.json --output s2.json --quiet", d);
+    CHECK(se.status == 2);
+    CHECK_THAT(se.err, Catch::Contains("designs/sweep_bad.json: base: polar: designs/bad.csv: cannot open"));
+
+    // kite params lists it.
+    const Run pr = run_kite("params", d);
+    CHECK_THAT(pr.out, Catch::Contains("[polar table]") && Catch::Contains("polar "));
+    const auto pj = nlohmann::json::parse(run_kite("params --json", d).out);
+    CHECK(std::any_of(pj.begin(), pj.end(), [](const auto& e) { return e["name"] == "polar" && e["unit"] == "path"; }));
+}
+
