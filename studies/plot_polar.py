@@ -73,7 +73,7 @@ def main(argv):
     ax1.plot(a_lin, cd_lin, "C3--", lw=1, label="CD, Eq. 6")
     if polar:
         ax1.axvspan(min(p[2] for p in polar), max(p[3] for p in polar), color="0.9", zorder=0,
-                    label="alpha_eff over the sweep's cycles")
+                    label="alpha_eff over the polar's orbits")
     ax1.set_xlim(lo, hi)
     ax1.set_ylim(-0.6, 2.0)
     ax1.set_xlabel("alpha_eff (deg)")
@@ -86,7 +86,7 @@ def main(argv):
         ax2.plot([r[0] for r in rows], [r[1] for r in rows], style, ms=3, label=name)
     ax2.set_xlabel("WLOAD (N)")
     ax2.set_ylabel("cp")
-    ax2.set_title("cp against load, baseline (V0 = 6 m/s)")
+    ax2.set_title("cp against load, V0 = 6 m/s, alpha_asc = 16 deg")
     ax2.grid(alpha=0.3)
     ax2.legend(fontsize=8, loc="upper left")
     inset = ax2.twinx()

@@ -337,10 +337,8 @@ TEST_CASE("kite simulate and kite sweep take a polar; bad polar input exits 2 na
     CHECK(se.status == 2);
     CHECK_THAT(se.err, Catch::Contains("designs/sweep_bad.json: base: polar: designs/bad.csv: cannot open"));
 
-    // kite params lists it.
+    // kite params lists it after the registry (whose JSON, numbers only, it is not in).
     const Run pr = run_kite("params", d);
-    CHECK_THAT(pr.out, Catch::Contains("[polar table]") && Catch::Contains("polar "));
-    const auto pj = nlohmann::json::parse(run_kite("params --json", d).out);
-    CHECK(std::any_of(pj.begin(), pj.end(), [](const auto& e) { return e["name"] == "polar" && e["unit"] == "path"; }));
+    CHECK_THAT(pr.out, Catch::Contains("[polar table]\n  polar ") && Catch::Contains("a path relative to the file"));
 }
 

@@ -180,6 +180,16 @@ std::shared_ptr<const Polar> Polar::build(const std::vector<double>& alpha_deg, 
     return p;
 }
 
+Polar::Pair Polar::at(double alpha_eff) const {
+    const Cell c = cell(alpha_eff);
+    return {c.value(cl_), c.value(cd_)};
+}
+
+Polar::Pair Polar::slopes_at(double alpha_eff) const {
+    const Cell c = cell(alpha_eff);
+    return {c.slope(cl_), c.slope(cd_)};
+}
+
 std::string Polar::range_message(double alpha_eff) const {
     return "alpha_eff = " + num(alpha_eff / deg) + " deg is outside the polar's range [" + num(alpha_min() / deg) +
            ", " + num(alpha_max() / deg) + "] deg (" + source_ + ")";

@@ -92,7 +92,7 @@ class SimulationResult:
     status : str
         ``converged`` or ``completed`` for a valid result; otherwise what went wrong
         (``not_converged``, ``no_oscillation``, ``kite_out_of_range``, ``arm_out_of_range``,
-        ``unstable_orbit``, ``solver_failed``, ``non_finite``). See :attr:`ok`.
+        ``unstable_orbit``, ``solver_failed``, ``alpha_out_of_range``, ``non_finite``). See :attr:`ok`.
     message : str
         What happened, for a person; empty when there is nothing to add.
     metrics : dict

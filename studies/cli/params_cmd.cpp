@@ -39,8 +39,6 @@ int run_params(bool as_json) {
             e["description"] = info.description;
             list.push_back(e);
         }
-        list.push_back({{"name", kPolarKey}, {"unit", "path"}, {"default", nullptr}, {"file", true},
-                        {"group", "kite"}, {"description", kPolarText}});
         std::cout << list.dump(2) << '\n';
         return kExitOk;
     }

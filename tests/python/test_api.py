@@ -43,6 +43,19 @@ def test_result_fields_and_trace():
     assert kp.simulate(V0=7).trace is None
 
 
+def test_polar_file(source):
+    polar = source / "studies" / "polar" / "stall_example.csv"
+    a = kp.simulate({"polar": str(polar), "alpha_asc": 16}, WLOAD=60)
+    b = kp.simulate(polar=str(polar), alpha_asc=16, WLOAD=60)
+    lin = kp.simulate(alpha_asc=16, WLOAD=60)
+    assert a.ok and b.ok and lin.ok and a.metrics == b.metrics and a.metrics["cp"] != lin.metrics["cp"]
+    assert a.parameters["polar"] == str(polar.resolve()) and "polar" not in lin.parameters
+    cli = json.loads(run_kite("simulate", "--polar", polar, "--set", "alpha_asc=16", "--set", "WLOAD=60").stdout)
+    assert cli["metrics"]["cp"] == a.metrics["cp"]
+    with pytest.raises(kp.InputError, match="no_such.csv: cannot open the polar file"):
+        kp.simulate(polar="no_such.csv")
+
+
 def test_failed_run_is_a_status():
     r = kp.simulate(WLOAD=3000, trace=True)
     assert not r.ok and r.status == "no_oscillation" and r.message and r.trace is None and r.seed is None

@@ -205,7 +205,9 @@ struct Angles {
     a.alpha = m.alpha(mode, t_ramp);
     a.alpha_eff = a.alpha - a.gamma;
     if (m.polar) [[unlikely]] {
-        m.polar->coefficients(a.alpha_eff, a.CL, a.CD);
+        const Polar::Pair c = m.polar->at(a.alpha_eff);
+        a.CL = c.CL;
+        a.CD = c.CD;
     } else {
         a.CL = m.cl_slope * (a.alpha_eff - p.alpha_L0);
         a.CD = p.CD0 + a.CL * a.CL * m.k_induced;
@@ -297,10 +299,9 @@ enum PartialIndex : int { D_TH = 0, D_OM, D_PHI, D_V2A, D_ALPHA };
     const double Pq = rho_A * (a.CL * c_pg - a.CD * s_pg), Qq = rho_A * (a.CD * c_pg + a.CL * s_pg);
     double PL, QL;  // dP/dalpha_eff, dQ/dalpha_eff
     if (m.polar) [[unlikely]] {
-        double dCL, dCD;
-        m.polar->slopes(a.alpha_eff, dCL, dCD);
-        PL = q * (dCL * c_pg - dCD * s_pg);
-        QL = q * (dCL * s_pg + dCD * c_pg);
+        const Polar::Pair d = m.polar->slopes_at(a.alpha_eff);
+        PL = q * (d.CL * c_pg - d.CD * s_pg);
+        QL = q * (d.CL * s_pg + d.CD * c_pg);
     } else {
         const double dCD_dCL = 2.0 * a.CL * m.k_induced;
         PL = m.cl_slope * q * (c_pg - dCD_dCL * s_pg);

@@ -45,18 +45,25 @@ public:
     double alpha_min() const { return x_.front(); }  // rad
     double alpha_max() const { return x_.back(); }   // rad
 
+    struct Pair {
+        double CL, CD;
+    };
     // CL and CD at the effective angle of attack `alpha_eff` (rad). NaN gives NaN (the
     // non-finite state is reported as such); outside the table throws PolarRangeError.
-    void coefficients(double alpha_eff, double& CL, double& CD) const {
-        const Cell c = cell(alpha_eff);
-        CL = c.value(cl_);
-        CD = c.value(cd_);
-    }
+    // Out of line, so that the right-hand side's path without a polar keeps its registers
+    // (model.hpp calls it on a branch of its own).
+    [[gnu::noinline]] Pair at(double alpha_eff) const;
     // dCL/dalpha_eff and dCD/dalpha_eff (1/rad) there, of the same interpolant.
+    [[gnu::noinline]] Pair slopes_at(double alpha_eff) const;
+    void coefficients(double alpha_eff, double& CL, double& CD) const {
+        const Pair c = at(alpha_eff);
+        CL = c.CL;
+        CD = c.CD;
+    }
     void slopes(double alpha_eff, double& dCL, double& dCD) const {
-        const Cell c = cell(alpha_eff);
-        dCL = c.slope(cl_);
-        dCD = c.slope(cd_);
+        const Pair d = slopes_at(alpha_eff);
+        dCL = d.CL;
+        dCD = d.CD;
     }
 
     // The message of an evaluation at `alpha_eff` (rad) outside the table.
