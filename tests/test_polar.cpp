@@ -175,7 +175,7 @@ TEST_CASE("A polar file's faults are input errors that name the file, the line a
     CHECK(q.polar == nullptr);
 }
 
-TEST_CASE("A parameter file's polar path is relative to the file; to_json gives it back absolute", "[polar]") {
+TEST_CASE("A parameter file's polar path is relative to the file, and to_json gives it back absolute", "[polar]") {
     write_file("designs/tables/lin.csv", "alpha_deg,CL,CD\n-60,-1,0.2\n60,1,0.2\n");
     const std::string design = write_file("designs/d.json", R"({"polar": "tables/lin.csv", "WLOAD": 70})");
     Params p;
@@ -294,7 +294,7 @@ TEST_CASE("With the stalled example polar, CL falls past the stall angle in the 
     CHECK(metric(rl, "cp") > 1.5 * metric(r, "cp"));
 }
 
-TEST_CASE("kite simulate and kite sweep take a polar; bad polar input exits 2 naming it", "[polar][cli]") {
+TEST_CASE("kite simulate and kite sweep take a polar, and bad polar input exits 2 naming it", "[polar][cli]") {
     const fs::path d = scratch("polar_cli");
     fs::create_directories(d / "designs");
     fs::copy_file(kStallPolar, d / "designs" / "stall.csv");

@@ -136,7 +136,7 @@ py::dict params_dict(const kite::Params& p) {
         else
             d[names[i]] = py::float_(v);
     }
-    if (p.polar) d[std::string(kite::kPolarKey)] = kite::to_json(p)[std::string(kite::kPolarKey)].get<std::string>();
+    if (p.polar) d[py::str(std::string(kite::kPolarKey))] = kite::to_json(p)[std::string(kite::kPolarKey)].get<std::string>();
     return d;
 }
 
