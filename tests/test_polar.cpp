@@ -337,6 +337,16 @@ TEST_CASE("kite simulate and kite sweep take a polar, and bad polar input exits 
     CHECK(se.status == 2);
     CHECK_THAT(se.err, Catch::Contains("designs/sweep_bad.json: base: polar: designs/bad.csv: cannot open"));
 
+    // An optimisation study's base, likewise.
+    std::ofstream(d / "designs" / "opt.json")
+        << R"({"base": {"polar": "stall.csv", "alpha_asc": 16}, "variables": [{"name": "WLOAD", "lower": 40,)"
+           R"( "upper": 100, "start": 60}], "objective": "cp", "local": {"algorithm": "LN_BOBYQA", "max_evaluations": 4}})";
+    const Run o = run_kite("optimize designs/opt.json --output o.json --quiet", d);
+    REQUIRE(o.status == 0);
+    const auto jo = nlohmann::json::parse(slurp(d / "o.json"));
+    CHECK(jo["best"]["parameters"]["polar"] == ja["parameters"]["polar"]);
+    CHECK(jo["best"]["metrics"]["cp"].get<double>() >= ja["metrics"]["cp"].get<double>());
+
     // kite params lists it after the registry (whose JSON, numbers only, it is not in).
     const Run pr = run_kite("params", d);
     CHECK_THAT(pr.out, Catch::Contains("[polar table]\n  polar ") && Catch::Contains("a path relative to the file"));
