@@ -10,6 +10,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <sys/stat.h>
 #include <sys/wait.h>
 
 using namespace kite_test;
@@ -35,6 +36,19 @@ TEST_CASE("kite simulate writes --output (nothing on stdout) and --trace") {
     CHECK(lines(csv) > 15 * 1000);
     CHECK(lines(r.err) == 1);  // the summary line
     CHECK_THAT(r.err, Catch::StartsWith("kite simulate: completed"));
+}
+
+TEST_CASE("An output that is a pipe or a device is written to, and stays what it is") {
+    // Renaming a temporary file over it would replace it (as root, even /dev/null).
+    const fs::path d = scratch("fifo");
+    REQUIRE(::mkfifo((d / "pipe").c_str(), 0600) == 0);
+    const std::string cmd = "cd '" + d.string() + "' && { timeout 60 cat pipe > got.json & '" KITE_EXE
+                            "' simulate --quiet --output pipe 2> err.txt; echo $? > rc.txt; wait; }";
+    REQUIRE(std::system(cmd.c_str()) == 0);
+    CHECK(slurp(d / "rc.txt") == "0\n");
+    CHECK(slurp(d / "err.txt").empty());
+    CHECK(fs::is_fifo(d / "pipe"));
+    CHECK(nlohmann::json::parse(slurp(d / "got.json"))["status"] == "converged");
 }
 
 TEST_CASE("kite simulate: the orbit method by default, the JSON on stdout without --output, --quiet") {

@@ -168,6 +168,9 @@ TEST_CASE("A polar file's faults are input errors that name the file, the line a
     const std::string missing = (polar_dir() / "missing.csv").string();
     CHECK_THAT(error_of([&] { kite::set_polar(q, missing, "d.json"); }),
                Catch::StartsWith("d.json: polar: " + missing + ": cannot open the polar file"));
+    CHECK_THAT(error_of([&] { kite::set_polar(q, "/dev/zero", "d.json"); }),
+               Catch::Contains("d.json: polar: /dev/zero: not a regular file"));
+    CHECK_THAT(error_of([&] { kite::set_polar(q, polar_dir().string(), "d.json"); }), Catch::Contains("is a directory"));
     CHECK_THAT(error_of([&] { kite::apply_json(q, nlohmann::json::parse(R"({"polar": 3})"), "d.json"); }),
                Catch::Contains("d.json: polar must be the path of a polar file (a string) or null, got number 3"));
     CHECK_THAT(error_of([&] { kite::apply_assignment(q, "polar="); }), Catch::Contains("--set polar: expected the path"));

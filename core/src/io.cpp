@@ -56,6 +56,13 @@ nlohmann::ordered_json parse_json_text_ordered(const std::string& text, std::str
 }
 
 AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {
+    std::error_code ec;
+    const auto st = std::filesystem::status(path_, ec);
+    if (!ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st) &&
+        !std::filesystem::is_directory(st)) {
+        direct_ = true;
+        return;
+    }
     tmp_ = path_ + ".tmp." + std::to_string(::getpid());
     // Probe now, so an unwritable destination is an input error before any work; the
     // probe is removed at once, so a process killed during a long run leaves nothing.
@@ -67,10 +74,18 @@ AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {
 }
 
 AtomicFile::~AtomicFile() {
-    if (!committed_) std::remove(tmp_.c_str());
+    if (!committed_ && !direct_) std::remove(tmp_.c_str());
 }
 
 void AtomicFile::commit(const std::string& content) {
+    if (direct_) {
+        std::ofstream out(path_, std::ios::binary);
+        out << content;
+        out.flush();
+        if (!out) throw std::runtime_error(path_ + ": write failed");
+        committed_ = true;
+        return;
+    }
     {
         std::ofstream out(tmp_, std::ios::binary | std::ios::trunc);
         out << content;

@@ -7,6 +7,7 @@
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <filesystem>
 #include <sstream>
 #include <string_view>
 
@@ -76,6 +77,12 @@ std::vector<double> pchip_slopes(const std::vector<double>& x, const std::vector
 }
 
 std::shared_ptr<const Polar> Polar::read(const std::string& path) {
+    // A device or a pipe (/dev/zero, say) is no table: refuse it before reading it.
+    std::error_code ec;
+    const auto st = std::filesystem::status(path, ec);
+    if (!ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st) &&
+        !std::filesystem::is_directory(st))
+        throw InputError(path + ": not a regular file; a polar file is a CSV file");
     return parse(read_text_file(path, "polar file"), path);
 }
 

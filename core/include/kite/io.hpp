@@ -18,7 +18,9 @@ nlohmann::ordered_json parse_json_text_ordered(const std::string& text, std::str
 // Writes to a temporary file beside `path` and renames it over `path` on commit(), so a
 // reader never sees a partial file and a failed run leaves no file behind. The
 // constructor probes the temporary file (and removes it again), so an unwritable
-// destination is reported (as an InputError) before any work is done.
+// destination is reported (as an InputError) before any work is done. A destination that
+// exists and is not a regular file (/dev/null, /dev/stdout, a pipe) is written directly:
+// renaming over it would replace the device with a file.
 class AtomicFile {
 public:
     explicit AtomicFile(std::string path);
@@ -34,6 +36,7 @@ private:
     std::string path_;
     std::string tmp_;
     bool committed_ = false;
+    bool direct_ = false;  // written in place: not a regular file
 };
 
 }  // namespace kite
