@@ -13,6 +13,11 @@ namespace kite::cli {
 
 namespace {
 
+// The polar file's line: not a number, so not in the registry (params.hpp, kPolarKey).
+constexpr const char* kPolarText =
+    "polar file: the kite's CL and CD against alpha_eff (columns alpha_deg, CL, CD) in place of Eqs. 5-6; "
+    "a path relative to the file that gives it";
+
 int run_params(bool as_json) {
     const Params defaults;
     if (as_json) {
@@ -65,6 +70,8 @@ int run_params(bool as_json) {
                   << default_text(info)
                   << std::setw(range_col) << range_text(info) << info.description << '\n';
     }
+    std::cout << "\n[polar table]\n  " << std::setw(name_col) << kPolarKey << std::setw(9) << "path"
+              << std::setw(default_col) << "none" << std::setw(range_col) << "a CSV file" << kPolarText << '\n';
     std::cout << "\nColumns: name, unit, default, valid range (or the names allowed), description. Angles are in "
                  "degrees.\n";
     return kExitOk;
