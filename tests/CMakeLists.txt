@@ -16,6 +16,7 @@ add_executable(kite_tests
   test_orbit.cpp
   test_properties.cpp
   test_transient.cpp
+  test_tether.cpp
   test_repository.cpp
   test_scale.cpp
   test_site.cpp

@@ -1,6 +1,8 @@
 // The `kite` program end to end: output, exit statuses and error messages.
 #include "support.hpp"
 
+#include "kite/simulate.hpp"
+
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
@@ -217,6 +219,18 @@ TEST_CASE("docs/parameters.md documents every parameter, the README every metric
         ++n;
     }
     CHECK(n >= 22);
+    // And the elastic tether's.
+    const auto at_tether = help.find("With an elastic tether (tether_EA > 0), after tether_power_W:");
+    REQUIRE(at_tether != std::string::npos);
+    const auto from = at_tether + std::string("With an elastic tether (tether_EA > 0), after tether_power_W:").size();
+    std::istringstream tether_keys(help.substr(from, help.find('.', from) - from));
+    int nt = 0;
+    while (tether_keys >> key) {
+        INFO(key);
+        CHECK(readme.find("`" + key + "`") != std::string::npos);
+        ++nt;
+    }
+    CHECK(nt == static_cast<int>(kite::tether_metric_names().size()));
     // The quick start is the two commands CI runs.
     CHECK(readme.find("make reproduce") != std::string::npos);
     CHECK(readme.find("make test") != std::string::npos);

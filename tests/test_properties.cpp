@@ -16,7 +16,10 @@ kite::Params random_design(std::mt19937_64& rng) {
     std::uniform_real_distribution<double> u(0.0, 1.0);
     kite::Params p;
     for (const auto& info : kite::registry()) {
-        if (info.group == "solver" || info.name == "Re" || info.name == "WF" || u(rng) > 0.3) continue;
+        // The elastic tether keeps its default (rigid): its own tests cover it.
+        if (info.group == "solver" || info.name == "Re" || info.name == "WF" || info.name.starts_with("tether_") ||
+            u(rng) > 0.3)
+            continue;
         const double d = kite::get_user(p, info);
         double v;
         const double r = u(rng);

@@ -16,6 +16,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace kite::detail {
@@ -70,12 +71,13 @@ struct Recorder {
     Recorder(const Model* model, std::vector<TraceRow>* rows) : m(model), trace(rows) {}
     double Ft_max = -kInf, Ft_min = kInf, th_max = -kInf, th_min = kInf;
     double ld_max = -kInf, ld_min = kInf, ae_max = -kInf, ae_min = kInf, VK_max = 0.0, VR_max = 0.0;
+    double r_max = -kInf;  // the kite's largest distance from A (elastic tether)
 
     // The quantities whose extremes are reported, at a sample.
-    enum Quantity : int { Q_FT = 0, Q_TH, Q_LD, Q_AE, Q_VK, Q_VR, kQuantities };
+    enum Quantity : int { Q_FT = 0, Q_TH, Q_LD, Q_AE, Q_VK, Q_VR, Q_R, kQuantities };
     using Values = std::array<double, kQuantities>;
     static Values quantities(const State& x, const Aux& a) {
-        return {a.Ft, x[TH], a.CL / a.CD, a.alpha_eff, std::hypot(a.V1, a.V2), a.VR};
+        return {a.Ft, x[TH], a.CL / a.CD, a.alpha_eff, std::hypot(a.V1, a.V2), a.VR, x[RT]};
     }
     // Every sample's quantities in order, kept for locate() (while `keep`).
     bool keep = false;
@@ -94,6 +96,7 @@ struct Recorder {
         ae_min = std::min(ae_min, q[Q_AE]);
         VK_max = std::max(VK_max, q[Q_VK]);
         VR_max = std::max(VR_max, q[Q_VR]);
+        r_max = std::max(r_max, q[Q_R]);
     }
 
     // The point after a step: its extremes, with those of the step's interior samples
@@ -194,10 +197,11 @@ void Recorder::locate(const In& in, const StepLog& log) {
     const Target targets[] = {{Q_FT, 1.0, &Ft_max}, {Q_FT, -1.0, &Ft_min}, {Q_TH, 1.0, &th_max},
                               {Q_TH, -1.0, &th_min}, {Q_LD, 1.0, &ld_max}, {Q_LD, -1.0, &ld_min},
                               {Q_AE, 1.0, &ae_max}, {Q_AE, -1.0, &ae_min}, {Q_VK, 1.0, &VK_max},
-                              {Q_VR, 1.0, &VR_max}};
+                              {Q_VR, 1.0, &VR_max}, {Q_R, 1.0, &r_max}};
     const std::size_t n = q.size();
     State xc;
     for (const Target& t : targets) {
+        if (t.qty == Q_R && !(m && m->elastic)) continue;  // the rigid tether's r is not a state
         const auto v = [&](std::size_t i) { return t.sign * q[i][t.qty]; };
         const auto value_at = [&](std::size_t k, double tau) {
             return t.sign * quantities(xc, in.state_in(log[k], tau, xc))[t.qty];
@@ -261,8 +265,9 @@ inline TraceRow Recorder::row(const Point& pt) const {
     r.CD = a.CD;
     r.PK = a.PK;                        // Eq. 28 at point A
     r.PLOAD = p.WLOAD * p.RF * x[OMF];  // Eq. 29
-    r.x = p.RA * std::cos(x[TH]) + p.Lt * std::cos(x[PHI]);
-    r.z = p.RA * std::sin(x[TH]) + p.Lt * std::sin(x[PHI]);
+    const double len = m->elastic ? x[RT] : p.Lt;
+    r.x = p.RA * std::cos(x[TH]) + len * std::cos(x[PHI]);
+    r.z = p.RA * std::sin(x[TH]) + len * std::sin(x[PHI]);
     r.engaged = pt.mode.engaged;
     return r;
 }
@@ -270,6 +275,7 @@ inline TraceRow Recorder::row(const Point& pt) const {
 // Sums of the cycle integrals over the reported cycles.
 struct Sums {
     double T = 0, omF = 0, V = 0, PK = 0, phi = 0, eng = 0;
+    double loss = 0, aero = 0, slack = 0;  // the elastic tether's
     int cycles = 0;
     void add(double period, const State& x) {
         T += period;
@@ -278,11 +284,14 @@ struct Sums {
         PK += x[Q_PK];
         phi += x[Q_PHI];
         eng += x[Q_ENG];
+        loss += x[Q_LOSS];
+        aero += x[Q_AERO];
+        slack += x[Q_SLACK];
         ++cycles;
     }
 };
 
-inline void reset_integrals(State& x) { x.tail<N_STATE - kDynamicStates>().setZero(); }
+inline void reset_integrals(State& x) { x.tail<N_STATE - kFirstIntegral>().setZero(); }
 
 // Whether the state is still inside the model's valid range.
 template <class In>
@@ -302,6 +311,10 @@ std::optional<Failure> check_state(const In& in) {
     if (std::abs(x[TH]) >= 0.5 * std::numbers::pi)
         return Failure{Status::arm_out_of_range, "the rocking arm passed vertical: arm angle " + fmt(x[TH] / deg) +
                                                      " deg at t = " + fmt(in.t()) + " s"};
+    if constexpr (In::System::kElastic)
+        if (!(x[RT] > 0.0))
+            return Failure{Status::kite_out_of_range, "the kite reached the tether's point A: its distance " +
+                                                          fmt(x[RT]) + " m at t = " + fmt(in.t()) + " s"};
     return std::nullopt;
 }
 
@@ -400,10 +413,16 @@ std::optional<Failure> to_next_minimum(In& in, double t_limit, const Leg& leg = 
 
 // A section point as a warm-start seed, with the period and (if given) the return
 // map's Jacobian, and back.
+// A seed holds the rigid tether's section (OrbitSeed::kDim coordinates): the elastic
+// tether's orbit, with two more, gives none (an empty seed) and takes none (simulate
+// passes it no warm seed).
 static_assert(kSectionDim == OrbitSeed::kDim);
 using SectionMatrix = Eigen::Matrix<double, kSectionDim, kSectionDim>;
-inline OrbitSeed make_seed(const Section& z, double period, const SectionMatrix* J) {
+template <int N>
+OrbitSeed make_seed(const Eigen::Matrix<double, N, 1>& z, double period,
+                    const std::type_identity_t<Eigen::Matrix<double, N, N>>* J) {
     OrbitSeed s;
+    if constexpr (N != kSectionDim) return s;
     for (int i = 0; i < kSectionDim; ++i) s.z[static_cast<std::size_t>(i)] = z[i];
     s.period = period;
     if (J)
@@ -412,8 +431,10 @@ inline OrbitSeed make_seed(const Section& z, double period, const SectionMatrix*
                 s.jacobian[static_cast<std::size_t>(i * kSectionDim + j)] = (*J)(i, j);
     return s;
 }
-inline Section to_section(const std::array<double, OrbitSeed::kDim>& a) {
-    Section z;
+template <class Vec = Section>
+Vec to_section(const std::array<double, OrbitSeed::kDim>& a) {
+    static_assert(Vec::RowsAtCompileTime == kSectionDim, "a seed holds the rigid tether's section only");
+    Vec z;
     for (int i = 0; i < kSectionDim; ++i) z[i] = a[static_cast<std::size_t>(i)];
     return z;
 }

@@ -34,6 +34,8 @@ enum EventId : int {
     EV_AOA_ASCENT,     // theta falls through theta_asc while descent is the target (time 6)
     EV_ARM_MIN,        // omega crosses zero upward: time 1, a cycle starts
     EV_ARM_MAX,        // omega crosses zero downward: time 5
+    EV_SLACK,          // elastic tether: the line's tension function falls to zero (it goes slack)
+    EV_TAUT,           // elastic tether: it rises through zero (the line is stretched and pulls)
     N_EVENTS
 };
 using EventMask = unsigned;
@@ -96,11 +98,30 @@ struct VaryingWind {
     static constexpr bool kVarying = true;
 };
 
-template <class Wind>
+// The tether: the paper's rigid rod of fixed length, or an elastic line that can go
+// slack (tether_EA > 0), whose kite has its distance r from A and its rate as states and
+// whose slack and taut transitions are events. A template argument too, so that the
+// rigid right-hand side, events and section are the paper model's alone.
+struct RigidTether {
+    static constexpr bool kElastic = false;
+};
+struct ElasticTether {
+    static constexpr bool kElastic = true;
+};
+
+template <class Wind, class Tether = RigidTether>
 class KiteSystemT {
 public:
     explicit KiteSystemT(const Model& m) : m_(m) {}
     const Model& model() const { return m_; }
+    static constexpr bool kElastic = Tether::kElastic;
+
+    // The orbit method's section coordinates (Section's, and with the elastic tether r and
+    // dr/dt after them), and whether the variational equations follow this system (the
+    // rigid tether's do; the elastic tether's Jacobian comes from finite differences).
+    static constexpr int kDim = kElastic ? kSectionDim + 2 : kSectionDim;
+    using Coords = Eigen::Matrix<double, kDim, 1>;
+    static constexpr bool kVariational = !kElastic;
 
     // Right-hand sides evaluated (every stage, rejected steps, event location and
     // interior samples included): an evaluation's cost in a unit that does not depend on
@@ -112,8 +133,14 @@ public:
     // model.hpp's evaluate, counted; `s` is the time since the shift started.
     Aux rhs(const Mode& md, double s, const State& x, State& dx) const {
         ++rhs_evaluations;
-        if constexpr (Wind::kVarying) return in_wind(md, s, x, angles(m_, x[TH], x[PHI]), dx);
+        if constexpr (Wind::kVarying) return in_wind(md, s, x, angles_of(x), dx);
+        else if constexpr (kElastic) return evaluate<true>(m_, md, s, x, angles_of(x), dx);
         else return evaluate(m_, md, s, x, dx);
+    }
+    // The angles' part of the right-hand side at x (with the elastic tether, at its r).
+    [[gnu::always_inline]] Angles angles_of(const State& x) const {
+        if constexpr (kElastic) return angles(m_, x[TH], x[PHI], x[RT]);
+        else return angles(m_, x[TH], x[PHI]);
     }
 
     // With VaryingWind, the reference wind in time (a transient, transient.hpp): the wind
@@ -130,29 +157,39 @@ public:
     // is done: the stage's angles theta and phi follow from that stage's own omega and
     // V2A (dtheta/dt and dphi/dt are states, not results), so their sines, cosines and
     // the wind are computed ahead, to overlap with it (model.hpp, `Angles`).
+    // (With the elastic tether the kite's distance r is such a state too: dr/dt = V1A.)
     struct Lookahead {
         Angles g;
         double th, ph;
+        double r;  // elastic tether only
     };
     // The stage whose state is `x` itself.
     [[gnu::always_inline]] Lookahead lookahead(const State& x) const {
-        return {angles(m_, x[TH], x[PHI]), x[TH], x[PHI]};
+        if constexpr (kElastic) return {angles(m_, x[TH], x[PHI], x[RT]), x[TH], x[PHI], x[RT]};
+        else return {angles(m_, x[TH], x[PHI]), x[TH], x[PHI], 0.0};
     }
     // The next stage, whose state is p + ha k(cur) with `cur` the current stage's state.
     [[gnu::always_inline]] Lookahead lookahead(const State& p, double ha, const State& cur) const {
         const double th = p[TH] + ha * cur[OM];
-        const double ph = p[PHI] + ha * (cur[V2A] * m_.inv_Lt);
-        return {angles(m_, th, ph), th, ph};
+        if constexpr (kElastic) {
+            const double ph = p[PHI] + ha * (cur[V2A] * (1.0 / cur[RT]));
+            const double r = p[RT] + ha * cur[V1A];
+            return {angles(m_, th, ph, r), th, ph, r};
+        } else {
+            const double ph = p[PHI] + ha * (cur[V2A] * m_.inv_Lt);
+            return {angles(m_, th, ph), th, ph, 0.0};
+        }
     }
-    // The stage's state takes the two values computed ahead (equal to rounding).
+    // The stage's state takes the values computed ahead (equal to rounding).
     [[gnu::always_inline]] static void adopt(const Lookahead& la, State& x) {
         x[TH] = la.th;
         x[PHI] = la.ph;
+        if constexpr (kElastic) x[RT] = la.r;
     }
     [[gnu::always_inline]] Aux rhs(const Mode& md, double s, const State& x, const Lookahead& la, State& dx) const {
         ++rhs_evaluations;
         if constexpr (Wind::kVarying) return in_wind(md, s, x, la.g, dx);
-        else return evaluate(m_, md, s, x, la.g, dx);
+        else return evaluate<kElastic>(m_, md, s, x, la.g, dx);
     }
     void refresh(Point& p) const { p.a = rhs(p.mode, p.t_ramp(), p.x, p.f); }
 
@@ -177,7 +214,8 @@ public:
 
     // ---- Events ---------------------------------------------------------------------
 
-    static constexpr int kEvents = N_EVENTS;
+    // The rigid tether watches none of the line's events.
+    static constexpr int kEvents = kElastic ? N_EVENTS : EV_SLACK;
 
     static bool event_active(EventId e, const Mode& mode) {
         switch (e) {
@@ -187,6 +225,8 @@ public:
             case EV_RELEASE: return mode.arm_held();
             case EV_AOA_DESCENT: return !mode.descent_target;
             case EV_AOA_ASCENT: return mode.descent_target;
+            case EV_SLACK: return !mode.slack;
+            case EV_TAUT: return mode.slack;
             default: return true;
         }
     }
@@ -204,6 +244,8 @@ public:
             case EV_AOA_ASCENT: return m_.p.theta_asc - x[TH];
             case EV_ARM_MIN: return x[OM];
             case EV_ARM_MAX: return -x[OM];
+            case EV_SLACK: return -m_.line_tension_function(x[RT], x[V1A]);
+            case EV_TAUT: return m_.line_tension_function(x[RT], x[V1A]);
             default: return 0.0;
         }
     }
@@ -223,6 +265,8 @@ public:
         }
         if (fired & bit(EV_DISENGAGE)) mode.engaged = false;
         if (fired & bit(EV_RELEASE)) mode.flywheel_held = false;  // M lifts the load: both move off
+        if (fired & bit(EV_SLACK)) mode.slack = true;
+        if (fired & bit(EV_TAUT)) mode.slack = false;
         if (fired & bit(EV_ENGAGE)) {
             at_rest = mode.flywheel_held;  // gear G catches the held flywheel: n omega = 0
             mode.engaged = true;
@@ -260,6 +304,7 @@ public:
         // together, so the clutch starts engaged (the paper's start: both at rest).
         mode.engaged = m_.n * p.omega0 >= p.omegaF0;
         mode.flywheel_held = !mode.engaged && p.omegaF0 <= 0.0;
+        if constexpr (kElastic) start_line(pt);
         if (mode.engaged && p.omegaF0 <= 0.0) {  // arm and flywheel at rest together
             settle_at_rest(pt);
             return;
@@ -274,7 +319,7 @@ public:
 
     // Places the point at an arm minimum (omega = 0) in a section mode: clutch free,
     // flywheel turning, ascent the target. The clock restarts at zero.
-    void place(Point& pt, const Section& z) const {
+    void place(Point& pt, const Coords& z) const {
         const double ramp_elapsed = z[4], ramp_from = z[5];
         pt.clock = Clock{};
         pt.x.setZero();
@@ -294,15 +339,24 @@ public:
         const bool shift = ramp_elapsed < m_.p.tAOA;
         mode.ramp_from = shift ? ramp_from : mode.ramp_to;
         mode.ramp_start.hi = shift ? -ramp_elapsed : 0.0;
+        if constexpr (kElastic) {
+            pt.x[RT] = z[kSectionDim];
+            pt.x[V1A] = z[kSectionDim + 1];
+            mode.slack = !(m_.line_tension_function(pt.x[RT], pt.x[V1A]) > 0.0);
+        }
         if (mode.engaged) settle_at_rest(pt);
         else refresh(pt);
     }
 
     // The section coordinates of a point at an arm minimum.
-    Section section_of(const Point& pt) const {
-        Section z;
-        z << pt.x[TH], pt.x[PHI], pt.x[V2A], caught_at_rest(pt) ? 0.0 : pt.x[OMF], section_ramp_elapsed(pt),
-            section_ramp_from(pt);
+    Coords section_of(const Point& pt) const {
+        Coords z;
+        z.template head<kSectionDim>() << pt.x[TH], pt.x[PHI], pt.x[V2A], caught_at_rest(pt) ? 0.0 : pt.x[OMF],
+            section_ramp_elapsed(pt), section_ramp_from(pt);
+        if constexpr (kElastic) {
+            z[kSectionDim] = pt.x[RT];
+            z[kSectionDim + 1] = pt.x[V1A];
+        }
         return z;
     }
 
@@ -321,7 +375,7 @@ public:
     // from a flywheel at rest starts caught by the clutch (section_of reads 0 then). A
     // cycle from z that ends at z1 caught at rest while z's flywheel turns is close to z
     // only across that jump, not at an orbit: z moves to the flywheel at rest, and true.
-    static bool across_jump(Section& z, const Section& z1) {
+    static bool across_jump(Coords& z, const Coords& z1) {
         if (!(z1[3] == 0.0 && z[3] > 0.0)) return false;
         z[3] = 0.0;
         return true;
@@ -344,7 +398,7 @@ public:
             s.C(4, 0) = -1.0;
             s.C(5, 1) = 1.0;
         }
-        s.ok = !pt.mode.engaged && !pt.mode.flywheel_held;
+        s.ok = kVariational && !pt.mode.engaged && !pt.mode.flywheel_held;
         s.at_minimum = false;
     }
 
@@ -487,7 +541,19 @@ private:
 
     Aux in_wind(const Mode& md, double s, const State& x, Angles g, State& dx) const {
         g.V *= wind_->at(md.ramp_start.value() + s, after_jump) * inv_V0_;
-        return evaluate(m_, md, s, x, g, dx);
+        return evaluate<kElastic>(m_, md, s, x, g, dx);
+    }
+
+    // The elastic line at the start: stretched to carry the rigid tether's tension there
+    // (at rest along it), or slack at its length where that tension is not positive.
+    void start_line(Point& pt) const {
+        State dx;
+        pt.x[RT] = m_.p.Lt;
+        pt.x[V1A] = 0.0;
+        ++rhs_evaluations;
+        const double F = evaluate<false>(m_, pt.mode, pt.t_ramp(), pt.x, angles(m_, pt.x[TH], pt.x[PHI]), dx).Ft;
+        pt.mode.slack = !(F > 0.0);
+        if (F > 0.0) pt.x[RT] += F / m_.line_k;
     }
 
     // The clutch engaged on a flywheel at rest (n omega = omegaF = 0; at the start, at an

@@ -188,7 +188,7 @@ public:
         n_interior = 0;
         sys_.start(*this);
     }
-    void place_point(const Section& z) {
+    void place_point(const typename Sys::Coords& z) {
         step_underflow = false;
         n_interior = 0;
         sys_.place(*this, z);
@@ -318,7 +318,7 @@ public:
 
     static constexpr bool kAdaptive = false;
     void start() { Base::start_point(); }
-    void place(const Section& z) { Base::place_point(z); }
+    void place(const typename Sys::Coords& z) { Base::place_point(z); }
     void restart_at_section() {}            // nothing carries over between steps
     void set_tolerances(double, double) {}  // a fixed step has none
 
@@ -391,8 +391,9 @@ private:
 // so f is re-evaluated and the step-size controller forgets its history (it keeps only
 // the last step size as a first guess).
 //
-// Error control: max over all ten components (the quadratures included, so the cycle
-// averages are as accurate as the state) of |err_i| / (atol + rtol max(|x_i|, |x1_i|)).
+// Error control: max over all components (the quadratures included, so the cycle
+// averages are as accurate as the state; the elastic tether's, zero with the rigid
+// tether, add nothing) of |err_i| / (atol + rtol max(|x_i|, |x1_i|)).
 template <class Sys>
 class Dopri5 : public StepperBase<Sys> {
     using Base = StepperBase<Sys>;
@@ -421,7 +422,7 @@ public:
         Base::start_point();
         restart_at_section();
     }
-    void place(const Section& z) {
+    void place(const typename Sys::Coords& z) {
         Base::place_point(z);
         restart_at_section();
     }

@@ -14,10 +14,11 @@ inline constexpr double kNoiseDistance = 1e-11;
 
 // Distance between the states at two successive arm minima, relative to each state's
 // magnitude or its natural unit (1 rad, 1 rad/s, 1 m/s), whichever is larger; the
-// period is compared relative to itself.
+// period is compared relative to itself. The elastic tether's r and dr/dt count too (the
+// rigid tether's are zero at both).
 inline double section_distance(const State& a, const State& b, double Ta, double Tb) {
     double d = std::abs(Ta - Tb) / std::max(std::abs(Ta), 1e-300);
-    for (int i = 0; i < kDynamicStates; ++i)
+    for (int i = 0; i <= V1A; ++i)
         d = std::max(d, std::abs(a[i] - b[i]) / std::max({std::abs(a[i]), std::abs(b[i]), 1.0}));
     return d;
 }
@@ -139,7 +140,7 @@ Result march_result(const Model& m, In& in, const MarchEnd& e, std::vector<Trace
     }
     reset_integrals(in.x);
     in.restart_at_section();
-    const Section z0 = in.system().section_of(in);
+    const auto z0 = in.system().section_of(in);
     const bool seedable = in.system().in_section_mode(in);
     Recorder rec{&m, trace};
     rec.sample(in);

@@ -18,8 +18,12 @@
 
 namespace kite::detail {
 
-using Vec = Section;
-using Mat = SectionMatrix;
+// The section's coordinates and the return map's Jacobian, of the system's dimension
+// (Sys::kDim: the rigid tether's Section, or the elastic tether's with r and dr/dt).
+template <int N>
+using VecN = Eigen::Matrix<double, N, 1>;
+template <int N>
+using MatN = Eigen::Matrix<double, N, N>;
 
 // Logs of cycles that are done with, kept for the next cycles on this thread with their
 // capacity: a log of a cycle at ode_rtol is about 100 kB, and allocating it afresh for
@@ -30,7 +34,10 @@ inline thread_local std::vector<StepLog> spare_logs;
 // minimum, with the cycle's period, integrals and extremes. The map always starts the
 // integrator the same way (clock at zero, the same first step), so P is a deterministic
 // function of z alone: finite differences of it see no noise from history.
+template <int N = kSectionDim>
 struct Cycle {
+    using Vec = VecN<N>;
+    using Mat = MatN<N>;
     explicit Cycle(const Model& m) : rec{&m, nullptr} {}
     Cycle(Cycle&&) = default;
     Cycle& operator=(Cycle&&) = default;
@@ -73,8 +80,8 @@ struct CycleAsk {
 // last at most this many times the period of the cycle it departs from.
 inline constexpr double kCycleLimit = 3.0;
 
-template <class In>
-void attach_log(In&, Cycle& c, Leg& leg) {
+template <class In, class C>
+void attach_log(In&, C& c, Leg& leg) {
     c.log.clear();
     if (!c.logged) return;
     if (c.log.capacity() == 0) {
@@ -90,8 +97,8 @@ void attach_log(In&, Cycle& c, Leg& leg) {
 
 // One cycle of the map from z into c.
 template <class In>
-std::optional<Failure> return_map(const Model& m, In& in, Budget& budget, const Vec& z, Cycle& c,
-                                  const CycleAsk& ask = {}) {
+std::optional<Failure> return_map(const Model& m, In& in, Budget& budget, const typename In::System::Coords& z,
+                                  Cycle<In::System::kDim>& c, const CycleAsk& ask = {}) {
     using Sys = typename In::System;
     const Sys& sys = in.system();
     budget.restart(in);
@@ -118,12 +125,12 @@ std::optional<Failure> return_map(const Model& m, In& in, Budget& budget, const 
     std::optional<Failure> bad;
     bool with_J = false;
     Variational<Sys> var;
-    if constexpr (In::kAdaptive) {
+    if constexpr (In::kAdaptive && Sys::kVariational) {
         if (ask.jacobian) var.start(sys, in);
         with_J = ask.jacobian && var.ok();
     }
     if (with_J) {
-        if constexpr (In::kAdaptive) bad = to_next_minimum(in, t_limit, leg, var);
+        if constexpr (In::kAdaptive && Sys::kVariational) bad = to_next_minimum(in, t_limit, leg, var);
     } else {
         bad = to_next_minimum(in, t_limit, leg);
     }
@@ -135,21 +142,23 @@ std::optional<Failure> return_map(const Model& m, In& in, Budget& budget, const 
         return Failure{Status::not_converged, "the orbit reached its next arm minimum in another mode"};
     c.z1 = sys.section_of(in);
     c.sums.add(in.clock.since(Clock{}), in.x);
-    if (with_J && var.S.ok && var.S.at_minimum) {
-        c.J = sys.section_jacobian(var.S, in);
-        // As the finite differences do: a coordinate the map returns bit for bit is
-        // pinned by the mode, and its column is never used.
-        for (int j = 0; j < kSectionDim; ++j)
-            if (c.z1[j] == z[j]) c.J.col(j).setZero();
-        c.has_J = c.J.allFinite();
+    if constexpr (Sys::kVariational) {
+        if (with_J && var.S.ok && var.S.at_minimum) {
+            c.J = sys.section_jacobian(var.S, in);
+            // As the finite differences do: a coordinate the map returns bit for bit is
+            // pinned by the mode, and its column is never used.
+            for (int j = 0; j < kSectionDim; ++j)
+                if (c.z1[j] == z[j]) c.J.col(j).setZero();
+            c.has_J = c.J.allFinite();
+        }
     }
     return std::nullopt;
 }
 
 // The interior samples of a logged cycle, now that it is the one reported: the extremes
 // it would have had with interior samples taken as it ran, to the last bit.
-template <class In>
-void sample_logged(const In& in, Cycle& c) {
+template <class In, class C>
+void sample_logged(const In& in, C& c) {
     in.replay_samples(c.log, [&](const State& x, const Aux& a) { c.rec.extremes(x, a); });
     c.interior = true;
 }
@@ -189,6 +198,11 @@ struct Attempt {
 
 template <class In>
 class OrbitSolver {
+    static constexpr int kDim = In::System::kDim;
+    using Vec = VecN<kDim>;
+    using Mat = MatN<kDim>;
+    using Cycle = detail::Cycle<kDim>;
+
 public:
     // cold: from rest; warm: from a neighbour's seed; retry: from the state a fallback
     // march reached (fewer iterations; an unstable orbit is its result, not a fallback).
@@ -248,17 +262,19 @@ private:
     }
 
     void start_from_seed(const OrbitSeed& seed) {
-        z_ = to_section(seed.z);
-        for (int i = 0; i < kSectionDim; ++i)
-            for (int j = 0; j < kSectionDim; ++j)
-                J_(i, j) = seed.jacobian[static_cast<std::size_t>(i * kSectionDim + j)];
-        have_J_ = J_.allFinite() && J_.cwiseAbs().maxCoeff() > 0.0;
+        if constexpr (kDim == kSectionDim) {
+            z_ = to_section<Vec>(seed.z);
+            for (int i = 0; i < kSectionDim; ++i)
+                for (int j = 0; j < kSectionDim; ++j)
+                    J_(i, j) = seed.jacobian[static_cast<std::size_t>(i * kSectionDim + j)];
+            have_J_ = J_.allFinite() && J_.cwiseAbs().maxCoeff() > 0.0;
+        }
     }
 
     // The first cycle, with its variational equations: they give J (and replace a warm
     // seed's, which is the neighbour's); finite differences where they are refused.
     std::optional<Attempt> first_cycle() {
-        for (int i = 0; i < kSectionDim; ++i) scale_[i] = std::max(std::abs(z_[i]), 1.0);
+        for (int i = 0; i < kDim; ++i) scale_[i] = std::max(std::abs(z_[i]), 1.0);
         if (coarse_) set_coarse();
         const CycleAsk ask{coarse_ ? Sampling::none : Sampling::logged, kInf, true};
         if (auto bad = return_map(m_, in_, budget_, z_, c_, ask))
@@ -459,7 +475,7 @@ private:
         // the map's curvature.
         const double fd_step = std::clamp(std::sqrt(p_.ode_rtol) * 1e-1, 1e-7, 1e-4);
         J_.setZero();
-        for (int j = 0; j < kSectionDim; ++j) {
+        for (int j = 0; j < kDim; ++j) {
             if (c0.z1[j] == z0[j]) continue;
             Vec zj = z0;
             const double dz = fd_step * scale_[j];

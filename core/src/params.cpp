@@ -32,6 +32,8 @@ constexpr std::array kRegistry{
     ParamInfo{"Re", &Params::Re, Kind::real, "-", 0, 1e9, true, "kite", "Reynolds number (informative: not used by the model)"},
     // Tether, wind, air
     ParamInfo{"Lt", &Params::Lt, Kind::real, "m", 1, 1e4, false, "tether", "tether length (straight, rigid)"},
+    ParamInfo{"tether_EA", &Params::tether_EA, Kind::real, "N", 0, 1e12, false, "tether", "axial stiffness EA of an elastic tether that can go slack (unstretched length Lt); 0: the paper's rigid tether"},
+    ParamInfo{"tether_damping", &Params::tether_damping, Kind::real, "-", 0, 10, false, "tether", "elastic tether: damping ratio of the line's axial mode with the kite on it"},
     ParamInfo{"V0", &Params::V0, Kind::real, "m/s", 0, 40, true, "wind", "wind speed at the reference height z0"},
     ParamInfo{"z0", &Params::z0, Kind::real, "m", 0, 1000, true, "wind", "reference height of V0"},
     ParamInfo{"wind_profile", &Params::wind_profile, Kind::choice, "-", 0, 2, false, "wind", "wind speed against height: power (V0 (z/z0)^wind_exponent, Eq. 2), log (V0 ln(z/z_rough)/ln(z0/z_rough)) or uniform (V0)"},

@@ -150,6 +150,12 @@ const std::vector<std::string_view>& metric_names() {
     return names;
 }
 
+const std::vector<std::string_view>& tether_metric_names() {
+    static const std::vector<std::string_view> names{"slack_s", "stretch_max_m", "tether_loss_W",
+                                                     "aero_relative_power_W"};
+    return names;
+}
+
 namespace detail {
 namespace {
 void set_orbit_figures(Metrics& out, const OrbitFigures& orbit) {
@@ -196,6 +202,12 @@ Result cycle_result(Status status, const Model& m, const Sums& s, const Recorder
     out.set("kite_speed_max_mps", r.VK_max);
     out.set("relative_wind_max_mps", r.VR_max);
     out.set("tether_power_W", s.PK / s.T);  // Eq. 25 at point A
+    if (m.elastic) {
+        out.set("slack_s", s.slack / s.cycles);
+        out.set("stretch_max_m", r.r_max - p.Lt);
+        out.set("tether_loss_W", s.loss / s.T);
+        out.set("aero_relative_power_W", s.aero / s.T);
+    }
     out.set("cycles", s.cycles);
     out.set("simulated_s", simulated);
     set_orbit_figures(out, orbit);
@@ -227,7 +239,7 @@ std::optional<Result> newton_again(const Model& m, In& in, Budget& budget, std::
                                    int& iterations) {
     using Solver = OrbitSolver<In>;
     const OrbitSeed seed = make_seed(in.system().section_of(in), e.period, nullptr);
-    if (!seed.valid()) return std::nullopt;
+    if (!seed.valid()) return std::nullopt;  // the elastic tether's section makes no seed
     In attempt(in);
     const std::size_t trace_size = trace ? trace->size() : 0;
     Budget second = budget;
@@ -312,7 +324,7 @@ Result run_marching(const Model& m, In& in, Method method, std::vector<TraceRow>
     Budget budget;
     if (method == Method::converged && warm && warm->valid()) {
         const std::size_t trace_start = trace ? trace->size() : 0;
-        in.place(to_section(warm->z));
+        if constexpr (In::System::kDim == kSectionDim) in.place(to_section(warm->z));
         if (!check_state(in)) {
             Result r = run_converged(m, in, trace, true, budget, out);
             if (r.status == Status::converged) return r;
@@ -328,16 +340,17 @@ Result run_marching(const Model& m, In& in, Method method, std::vector<TraceRow>
 }
 
 // The evaluation with its cost in right-hand sides, whatever its outcome.
-template <template <class> class Stepper>
+template <template <class> class Stepper, class Sys = KiteSystem>
 Result run_counted(const Model& m, Method method, std::vector<TraceRow>* trace, const OrbitSeed* warm,
                    OrbitSeed* out) {
-    const KiteSystem sys(m);
-    Stepper<KiteSystem> in(sys);
+    const Sys sys(m);
+    Stepper<Sys> in(sys);
     Result r = method == Method::orbit ? run_orbit(m, in, trace, warm, out)
                                        : run_marching(m, in, method, trace, warm, out);
     r.metrics.set("rhs_evaluations", static_cast<double>(sys.rhs_evaluations));
     return r;
 }
+using ElasticSystem = KiteSystemT<SteadyWind, ElasticTether>;
 
 }  // namespace
 
@@ -360,8 +373,13 @@ Result simulate(const Params& p, Method method, std::vector<TraceRow>* trace, co
     const Model m(p);
     if (out) *out = OrbitSeed{};
     const std::size_t trace_start = trace ? trace->size() : 0;
-    Result r = integrator_for(p, method) == IntegratorKind::dopri5 ? run_counted<Dopri5>(m, method, trace, warm, out)
-                                                                   : run_counted<Rk4>(m, method, trace, warm, out);
+    const bool dopri5 = integrator_for(p, method) == IntegratorKind::dopri5;
+    // The elastic tether's orbit has two more section coordinates than a seed holds: it
+    // starts cold, and gives no seed.
+    Result r = !m.elastic ? (dopri5 ? run_counted<Dopri5>(m, method, trace, warm, out)
+                                    : run_counted<Rk4>(m, method, trace, warm, out))
+                          : (dopri5 ? run_counted<Dopri5, ElasticSystem>(m, method, trace, nullptr, out)
+                                    : run_counted<Rk4, ElasticSystem>(m, method, trace, nullptr, out));
     if (trace && !is_success(r.status)) trace->resize(trace_start);
     if (out && !is_success(r.status)) *out = OrbitSeed{};
     return r;
@@ -370,6 +388,7 @@ Result simulate(const Params& p, Method method, std::vector<TraceRow>* trace, co
 std::optional<std::array<double, OrbitSeed::kDim * OrbitSeed::kDim>> return_map_jacobian(
     const Params& p, const std::array<double, OrbitSeed::kDim>& z0, JacobianBy by, double step) {
     const Model m(p);
+    if (m.elastic) return std::nullopt;  // the elastic tether's section has two more coordinates
     const KiteSystem sys(m);
     Dopri5<KiteSystem> in(sys);
     Budget budget;

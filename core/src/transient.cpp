@@ -309,6 +309,13 @@ double orbit_distance(const detail::Section& z, double T, const OrbitSeed& orbit
 TransientResult run_transient(const Params& p, const WindHistory& wind, double min_duration, std::vector<TraceRow>* trace,
                               std::vector<double>* trace_V0, const OrbitSeed* warm, OrbitSeed* out) {
     TransientResult r;
+    if (p.tether_EA > 0.0) {
+        // The gusty system and the orbit's seed it starts from are the rigid tether's.
+        r.status = Status::solver_failed;
+        r.message = "transients model the rigid tether only: tether_EA = " + num(p.tether_EA) +
+                    " N is not supported by the transient method (set tether_EA = 0)";
+        return r;
+    }
     OrbitSeed seed;
     r.steady = simulate(p, Method::orbit, nullptr, warm, &seed);
     if (out) *out = seed;

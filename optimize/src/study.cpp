@@ -91,7 +91,8 @@ Constraint read_constraint(const json& j, const Where& w) {
     if (op == std::string::npos) w.fail("'" + text + "': " + usage);
     c.metric = trim(text.substr(0, op));
     const std::string bound = trim(text.substr(op + 2));
-    const auto& names = metric_names();
+    std::vector<std::string_view> names = metric_names();
+    names.insert(names.end(), tether_metric_names().begin(), tether_metric_names().end());
     if (std::find(names.begin(), names.end(), c.metric) == names.end()) {
         const std::vector<std::string> all(names.begin(), names.end());
         w.fail("'" + text + "': " + unknown_name_message("metric", c.metric, close_matches(c.metric, names),

@@ -282,6 +282,31 @@ std::array<double, 2> baseline_throughput(const Params& base, const Result& ref)
     return {cold_rate, warm_rate};
 }
 
+// The elastic tether's cost on the baseline against the rigid tether's: orbit
+// evaluations, cold, one thread, at a real line's stiffness and two stiff ones (the
+// line's axial mode is stiff: its period falls as 1/sqrt(EA), and the explicit
+// integrator's step with it).
+void elastic_baseline(const Params& base, double rigid_rate, const Result& rigid) {
+    std::printf("elastic tether, baseline, orbit method, one thread, cold, against the rigid tether's %.3f ms "
+                "(%.0f right-hand sides):\n",
+                1e3 / rigid_rate, rigid.metrics.get("rhs_evaluations").value_or(-1));
+    for (const double EA : {3e5, 1e7, 1e8}) {
+        Params p = base;
+        set_user(p, "tether_EA", EA, "bench");
+        finalize(p, "bench");
+        Result r;
+        const double rate = throughput(p, nullptr, r);
+        const double rhs = r.metrics.get("rhs_evaluations").value_or(-1);
+        std::printf("  tether_EA = %.0e N: %-10s %.3f ms each (%.1fx), %.0f right-hand sides (%.1fx), slack %s s per "
+                    "cycle, cp %s\n",
+                    EA, std::string(status_name(r.status)).c_str(), 1e3 / rate, rigid_rate / rate, rhs,
+                    rhs / rigid.metrics.get("rhs_evaluations").value_or(1.0),
+                    fixed(r.metrics.get("slack_s").value_or(std::numeric_limits<double>::quiet_NaN()), 3).c_str(),
+                    fixed(r.metrics.get("cp").value_or(std::numeric_limits<double>::quiet_NaN()), 5).c_str());
+    }
+    std::printf("\n");
+}
+
 int run_orbit_bench(const OrbitBenchOptions& o) {
     const std::vector<Point> points = bench_points(o.points, o.seed, o.sets);
     std::printf("kite bench orbit: the baseline and %d design points drawn with seed %llu from the ranges of the\n"
@@ -296,6 +321,11 @@ int run_orbit_bench(const OrbitBenchOptions& o) {
     const int ref_ok = point_table(points, ref, runs, st);
     const Medians md = method_table(st, ref_ok, points.size());
     const auto rate = baseline_throughput(points[0].p, ref[0]);
+    if (!(points[0].p.tether_EA > 0.0)) {
+        Result rigid;
+        const double rigid_rate = throughput(points[0].p, nullptr, rigid);
+        elastic_baseline(points[0].p, rigid_rate, rigid);
+    }
     std::printf("summary: orbit is %.1fx faster than paper (median, cold), worst relative Cp error %s over %d points "
                 "(paper %s); baseline %.0f evals/s cold, %.0f warm\n",
                 md.ms[0] / md.ms[2], sci(md.worst[2]).c_str(), ref_ok, sci(md.worst[0]).c_str(), rate[0], rate[1]);

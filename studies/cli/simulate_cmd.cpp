@@ -23,6 +23,9 @@ std::string statuses_and_metrics_text() {
     text += " (completed: the paper method ran to its end).\nMetrics on success:";
     for (const auto name : metric_names()) text += " " + std::string(name);
     text += "\norbit_residual, orbit_iterations and orbit_multiplier come with the converged and orbit methods.\n"
+            "With an elastic tether (tether_EA > 0), after tether_power_W:";
+    for (const auto name : tether_metric_names()) text += " " + std::string(name);
+    text += ".\n"
             "A metric that was not computed is absent; a failed run reports only simulated_s and\n"
             "rhs_evaluations (and the orbit_ metrics when it has them).";
     return text;

@@ -226,6 +226,7 @@ void parse_sensitivity(Study& s, const Json& j, const Where& top) {
         if (!m.is_array() || m.empty()) wm.fail("expected a non-empty list of metric names");
         std::vector<std::string> names;
         for (const auto n : metric_names()) names.emplace_back(n);
+        for (const auto n : tether_metric_names()) names.emplace_back(n);
         s.sensitivity.metrics.clear();
         for (std::size_t k = 0; k < m.size(); ++k)
             s.sensitivity.metrics.push_back(reader::choice(m[k], wm.at(k), names, "metric"));

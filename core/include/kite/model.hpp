@@ -16,24 +16,33 @@
 
 namespace kite {
 
-// Continuous state: the five states of the paper (Eqs. 3, 9, 10/11, 16, 17) followed by
-// five running integrals that the cycle averages are taken from. Integrating the
-// averages with the same RK4 steps as the state makes them as accurate as the state
-// (fourth order), which the energy check of Eqs. 25-27 needs.
+// Continuous state: the five states of the paper (Eqs. 3, 9, 10/11, 16, 17), the kite's
+// distance from A and its rate (the elastic tether's; the rigid tether holds them at
+// zero and never integrates them), followed by the running integrals that the cycle
+// averages are taken from. Integrating the averages with the same RK4 steps as the state
+// makes them as accurate as the state (fourth order), which the energy check of
+// Eqs. 25-27 needs.
 enum StateIndex : int {
     TH = 0,   // theta, arm angle, rad
     OM,       // omega, arm angular velocity, rad/s
     PHI,      // phi, tether angle, rad
     V2A,      // kite velocity normal to the tether relative to A, m/s
     OMF,      // omegaF, flywheel angular velocity, rad/s
+    RT,       // elastic tether: r, the kite's distance from A, m (0 with the rigid tether)
+    V1A,      // elastic tether: dr/dt, the kite's velocity along the tether relative to A, m/s
     Q_OMF,    // integral of omegaF dt
     Q_V,      // integral of the wind at the kite dt
     Q_PK,     // integral of the tether power at A dt
     Q_PHI,    // integral of phi dt
     Q_ENG,    // integral of the engaged indicator dt (time engaged)
+    Q_LOSS,   // elastic tether: integral of the power into the line, Ft dr/dt, dt (0 with the rigid tether)
+    Q_AERO,   // elastic tether: integral of the aerodynamic force's power on the kite's velocity relative to A dt
+    Q_SLACK,  // elastic tether: integral of the slack indicator dt (time slack)
     N_STATE
 };
+// The rigid tether's dynamic states (theta to omegaF), and where the integrals start.
 inline constexpr int kDynamicStates = 5;
+inline constexpr int kFirstIntegral = Q_OMF;
 using State = Eigen::Matrix<double, N_STATE, 1>;
 
 // Simulated time as an unevaluated sum hi + lo (two-sum), so that a long run of small
@@ -63,6 +72,7 @@ struct Mode {
     bool flywheel_held = false;
     // Whether the arm is held at rest by the clutch on the held flywheel.
     bool arm_held() const { return engaged && flywheel_held; }
+    bool slack = false;          // elastic tether: the line carries no tension
     bool descent_target = false; // schedule target: alpha_dsc (true) or alpha_asc (false)
     Clock ramp_start;            // when the current linear shift started
     double ramp_from = 0.0;      // alpha at ramp_start, rad
@@ -91,6 +101,11 @@ struct Model {
     // Reciprocals, so that the right-hand side multiplies instead of dividing.
     double inv_mK, inv_Lt, inv_tAOA;
     double idle_flywheel_decel;  // WLOAD RF / IF, Eq. 16
+    // The elastic tether (tether_EA > 0): its stiffness EA / Lt and its damping
+    // coefficient 2 zeta sqrt((EA / Lt) mK), zeta the damping ratio of the line's axial
+    // mode with the kite on it.
+    bool elastic;
+    double line_k, line_c;
 
     explicit Model(const Params& params)
         : p(params),
@@ -110,7 +125,19 @@ struct Model {
           inv_mK(1.0 / mK),
           inv_Lt(1.0 / params.Lt),
           inv_tAOA(params.tAOA > 0.0 ? 1.0 / params.tAOA : 0.0),  // tAOA = 0: a step, never interpolated
-          idle_flywheel_decel(load_torque / params.IF) {}
+          idle_flywheel_decel(load_torque / params.IF),
+          elastic(params.tether_EA > 0.0),
+          line_k(params.tether_EA / params.Lt),
+          line_c(2.0 * params.tether_damping * std::sqrt(params.tether_EA / params.Lt * (params.WK / params.g))) {}
+
+    // The elastic line's tension function: min(k s, k s + c ds/dt) for the stretch s =
+    // r - Lt. The line is taut where it is positive (stretched, and the tension k s + c
+    // ds/dt it would carry positive) and slack elsewhere; its zeros are the slack and
+    // taut events.
+    double line_tension_function(double r, double v1a) const {
+        const double ks = line_k * (r - p.Lt);
+        return std::min(ks, ks + line_c * v1a);
+    }
 
     // Geometric angle of attack `s` seconds after the current shift started: linear over
     // tAOA from ramp_from to ramp_to, then constant. The ramp's ends are stop times of
@@ -140,7 +167,7 @@ struct Aux {
     double alpha_eff; // alpha - gamma, rad
     double CL, CD; // Eqs. 5-6
     double FLK, FDK; // Eqs. 7-8
-    double Ft;     // tether tension (Eq. 4), N
+    double Ft;     // tether tension (Eq. 4; the elastic line's, 0 when slack), N
     double M;      // moment about B without the chain (Eq. 10), N m
     double FC;     // chain force carried by the clutch when engaged, N (0 when idle)
     double PK;     // tether power at A, Ft VA sin(phi - theta), W
@@ -156,22 +183,29 @@ struct Angles {
     double V;  // wind at the kite (Eq. 2), m/s
     double half_rho_A;  // 0.5 rho AK with the density at the kite's height
 };
-[[gnu::always_inline]] inline Angles angles(const Model& m, double th, double ph) {
+// `r` is the kite's distance from A: Lt, or the elastic tether's state.
+[[gnu::always_inline]] inline Angles angles(const Model& m, double th, double ph, double r) {
     // sin and cos of phi - theta from those of phi and theta: two sincos calls, not three
     // (cos theta is needed for the weight moment anyway). The kernels are fastmath's (its
     // header says why and how accurate).
     Angles g;
     fastmath::sincos(th, g.s_th, g.c_th);
     fastmath::sincos(ph, g.s_ph, g.c_ph);
-    const double z = m.p.Lt * g.s_ph;
+    const double z = r * g.s_ph;
     g.V = m.wind(z);
     g.half_rho_A = m.half_rho_A_at(z);
     return g;
 }
+[[gnu::always_inline]] inline Angles angles(const Model& m, double th, double ph) { return angles(m, th, ph, m.p.Lt); }
 
 // The right-hand side dx/dt = f(t, x; mode). Its only explicit time dependence is the
 // angle-of-attack shift, so it takes `t_ramp`, the time since the current shift started.
-// `g` is angles(m, x[TH], x[PHI]). Returns the auxiliary quantities.
+// `g` is angles(m, x[TH], x[PHI]) (with the elastic tether, angles(m, x[TH], x[PHI],
+// x[RT])). Returns the auxiliary quantities. `Elastic`: the kite's distance r from A and
+// its rate V1A are states (Eqs. 3-4 with V1A restored, docs/model.md, "The elastic
+// tether"); otherwise the tether is the paper's rigid rod, and those states, their
+// derivatives and the elastic integrals stay zero.
+template <bool Elastic = false>
 [[gnu::always_inline]] inline Aux evaluate(const Model& m, const Mode& mode, double t_ramp, const State& x,
                                            const Angles& g, State& dx) {
     const Params& p = m.p;
@@ -180,9 +214,10 @@ struct Angles {
     const double s_th = g.s_th, c_th = g.c_th, s_ph = g.s_ph, c_ph = g.c_ph;
     const double s_pt = s_ph * c_th - c_ph * s_th, c_pt = c_ph * c_th + s_ph * s_th;
 
-    // Kinematics (Eqs. 17-21). V1A = 0: the tether has a fixed length.
+    // Kinematics (Eqs. 17-21). Rigid: V1A = 0, the tether has a fixed length.
     a.VA = p.RA * om;
     a.V1 = a.VA * s_pt;
+    if constexpr (Elastic) a.V1 += x[V1A];
     a.V2 = a.VA * c_pt + v2a;
     a.VKx = a.V1 * c_ph - a.V2 * s_ph;
     a.VKz = a.V1 * s_ph + a.V2 * c_ph;
@@ -209,8 +244,27 @@ struct Angles {
     // Kite normal to the tether (Eq. 3) and the tension along it (Eq. 4), with V1A = 0.
     const double s_pg = s_ph * c_g + c_ph * s_g;  // sin(phi + gamma)
     const double c_pg = c_ph * c_g - s_ph * s_g;  // cos(phi + gamma)
-    const double dv2a = (-a.FDK * s_pg + a.FLK * c_pg - p.WK * c_ph) * m.inv_mK;
-    a.Ft = a.FDK * c_pg + a.FLK * s_pg - p.WK * s_ph + m.mK * v2a * v2a * m.inv_Lt;
+    double dv2a, dv1a = 0.0, inv_r = m.inv_Lt;
+    if constexpr (Elastic) {
+        // Eq. 3 with its Coriolis term and Eq. 4 with its inertia term, in the frame
+        // relative to A (A's acceleration neglected, as in the paper): the line's tension
+        // k (r - Lt) + c dr/dt while taut, none while slack.
+        const double r = x[RT], v1a = x[V1A];
+        inv_r = 1.0 / r;
+        a.Ft = mode.slack ? 0.0 : m.line_k * (r - p.Lt) + m.line_c * v1a;
+        const double Pn = -a.FDK * s_pg + a.FLK * c_pg, Qr = a.FDK * c_pg + a.FLK * s_pg;
+        dv2a = (Pn - p.WK * c_ph) * m.inv_mK - v1a * v2a * inv_r;
+        dv1a = (Qr - p.WK * s_ph - a.Ft) * m.inv_mK + v2a * v2a * inv_r;
+        dx[Q_LOSS] = a.Ft * v1a;
+        dx[Q_AERO] = Qr * v1a + Pn * v2a;  // on the kite's velocity relative to A
+        dx[Q_SLACK] = mode.slack ? 1.0 : 0.0;
+    } else {
+        dv2a = (-a.FDK * s_pg + a.FLK * c_pg - p.WK * c_ph) * m.inv_mK;
+        a.Ft = a.FDK * c_pg + a.FLK * s_pg - p.WK * s_ph + m.mK * v2a * v2a * m.inv_Lt;
+        dx[Q_LOSS] = 0.0;
+        dx[Q_AERO] = 0.0;
+        dx[Q_SLACK] = 0.0;
+    }
 
     // Moment about B (Eq. 10) without the chain force.
     a.M = a.Ft * p.RA * s_pt - m.spring * (th - p.theta_K0) + m.weight_moment * c_th;
@@ -237,9 +291,11 @@ struct Angles {
 
     dx[TH] = om;
     dx[OM] = dom;
-    dx[PHI] = v2a * m.inv_Lt;  // Eq. 9
+    dx[PHI] = v2a * inv_r;  // Eq. 9
     dx[V2A] = dv2a;
     dx[OMF] = domf;
+    dx[RT] = Elastic ? x[V1A] : 0.0;
+    dx[V1A] = dv1a;
     dx[Q_OMF] = x[OMF];
     dx[Q_V] = a.V;
     dx[Q_PK] = a.PK;

@@ -33,6 +33,8 @@ struct Params {
     double Re = 1.0e6;              // Reynolds number (informative; the model does not use it)
     // Tether, wind and air
     double Lt = 375.0;              // tether length, m
+    double tether_EA = 0.0;         // elastic tether's axial stiffness EA, N (0: rigid, the paper's)
+    double tether_damping = 0.05;   // elastic tether: damping ratio of its axial mode
     double V0 = 6.0;                // reference wind speed at z0, m/s
     double z0 = 10.0;               // reference height, m
     double rho = 1.21;              // air density, kg/m^3 (rho_model constant)

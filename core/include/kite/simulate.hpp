@@ -77,6 +77,11 @@ private:
 
 // The metric names a successful evaluation reports, in output order.
 const std::vector<std::string_view>& metric_names();
+// The elastic tether's metrics (tether_EA > 0), reported after tether_power_W: the slack
+// time per cycle, the largest stretch, the line's loss (the power the kite puts into it)
+// and the aerodynamic force's power on the kite's motion relative to A (the kite's side
+// of the energy balance).
+const std::vector<std::string_view>& tether_metric_names();
 // Whether a metric is a count (cycles, orbit_iterations, rhs_evaluations): JSON prints
 // it as an integer.
 bool is_count_metric(std::string_view name);
