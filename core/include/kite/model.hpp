@@ -38,6 +38,9 @@ enum StateIndex : int {
     Q_LOSS,   // elastic tether: integral of the power into the line, Ft dr/dt, dt (0 with the rigid tether)
     Q_AERO,   // elastic tether: integral of the aerodynamic force's power on the kite's velocity relative to A dt
     Q_SLACK,  // elastic tether: integral of the slack indicator dt (time slack)
+    // Unused, always zero: an even count of components keeps every state operation in
+    // whole SSE2 packets (with 15, Eigen ran them as out-of-line loops with a scalar tail).
+    PAD,
     N_STATE
 };
 // The rigid tether's dynamic states (theta to omegaF), and where the integrals start.
@@ -301,6 +304,7 @@ template <bool Elastic = false>
     dx[Q_PK] = a.PK;
     dx[Q_PHI] = ph;
     dx[Q_ENG] = mode.engaged ? 1.0 : 0.0;
+    dx[PAD] = 0.0;
     return a;
 }
 
