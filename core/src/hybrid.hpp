@@ -116,8 +116,10 @@ public:
     const Model& model() const { return m_; }
     static constexpr bool kElastic = Tether::kElastic;
 
-    // The orbit method's section coordinates (Section's, and with the elastic tether r and
-    // dr/dt after them), and whether the variational equations follow this system (the
+    // The orbit method's section coordinates (Section's, and with the elastic tether the
+    // stretch r - Lt and its rate dr/dt after them: the stretch, not r, so that the
+    // solver's scale for it, and its finite-difference step, are those of a stretch of
+    // centimetres to metres, not of the tether's length), and whether the variational equations follow this system (the
     // rigid tether's do; the elastic tether's Jacobian comes from finite differences).
     static constexpr int kDim = kElastic ? kSectionDim + 2 : kSectionDim;
     using Coords = Eigen::Matrix<double, kDim, 1>;
@@ -340,7 +342,7 @@ public:
         mode.ramp_from = shift ? ramp_from : mode.ramp_to;
         mode.ramp_start.hi = shift ? -ramp_elapsed : 0.0;
         if constexpr (kElastic) {
-            pt.x[RT] = z[kSectionDim];
+            pt.x[RT] = m_.p.Lt + z[kSectionDim];
             pt.x[V1A] = z[kSectionDim + 1];
             mode.slack = !(m_.line_tension_function(pt.x[RT], pt.x[V1A]) > 0.0);
         }
@@ -354,7 +356,7 @@ public:
         z.template head<kSectionDim>() << pt.x[TH], pt.x[PHI], pt.x[V2A], caught_at_rest(pt) ? 0.0 : pt.x[OMF],
             section_ramp_elapsed(pt), section_ramp_from(pt);
         if constexpr (kElastic) {
-            z[kSectionDim] = pt.x[RT];
+            z[kSectionDim] = pt.x[RT] - m_.p.Lt;
             z[kSectionDim + 1] = pt.x[V1A];
         }
         return z;
