@@ -1,6 +1,8 @@
 // Helpers shared by the tests that run the real `kite` program.
 #pragma once
 
+#include "kite/params.hpp"
+
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
@@ -14,6 +16,17 @@
 namespace kite_test {
 
 namespace fs = std::filesystem;
+
+// The message an InputError carries, or "" if none was thrown.
+template <class F>
+std::string error_of(F&& f) {
+    try {
+        f();
+    } catch (const kite::InputError& e) {
+        return e.what();
+    }
+    return "";
+}
 
 struct Run {
     int status;

@@ -440,7 +440,7 @@ TEST_CASE("kite optimize writes the documented output and exits 2 on a bad study
     CHECK(missing.err.find("nosuch.json") != std::string::npos);
 }
 
-TEST_CASE("The shipped studies and the README's complete example are valid studies") {
+TEST_CASE("The shipped studies and the complete example in docs/formats.md are valid studies") {
     const fs::path dir = fs::path(KITE_SOURCE_DIR) / "studies" / "optimize";
     int n = 0;
     for (const auto& f : fs::directory_iterator(dir)) {
@@ -451,15 +451,15 @@ TEST_CASE("The shipped studies and the README's complete example are valid studi
     }
     CHECK(n >= 3);
 
-    const std::string readme = slurp(fs::path(KITE_SOURCE_DIR) / "README.md");
-    const auto section = readme.find("### Study files");
+    const std::string readme = slurp(fs::path(KITE_SOURCE_DIR) / "docs" / "formats.md");
+    const auto section = readme.find("## Optimisation studies");
     REQUIRE(section != std::string::npos);
     const auto open = readme.find("```json\n", section);
     const auto close = readme.find("```\n", open + 8);
     REQUIRE(open != std::string::npos);
     REQUIRE(close != std::string::npos);
     auto example = ordered_json::parse(readme.substr(open + 8, close - open - 8));
-    CHECK_NOTHROW(opt::parse_study(example, "README example", dir.string()));
+    CHECK_NOTHROW(opt::parse_study(example, "formats.md example", dir.string()));
     auto shipped = ordered_json::parse(slurp(dir / "design_v6.json"));
     example.erase("description");
     shipped.erase("description");

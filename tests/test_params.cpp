@@ -13,19 +13,9 @@
 using kite::deg;
 using kite::InputError;
 using kite::Params;
+using kite_test::error_of;
 
 namespace {
-
-// The message an InputError carries, or "" if none was thrown.
-template <class F>
-std::string error_of(F&& f) {
-    try {
-        f();
-    } catch (const InputError& e) {
-        return e.what();
-    }
-    return "";
-}
 
 // Writes a file into this test's scratch directory (never the working directory).
 std::string write_temp(const std::string& name, const std::string& content) {

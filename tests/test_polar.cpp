@@ -26,15 +26,6 @@ using namespace kite_test;
 
 namespace {
 
-template <class F>
-std::string error_of(F&& f) {
-    try {
-        f();
-    } catch (const InputError& e) {
-        return e.what();
-    }
-    return "";
-}
 
 fs::path polar_dir() {
     static const fs::path d = scratch("polar");
