@@ -667,7 +667,7 @@ TEST_CASE("A seed predicted along a load chain skips the coarse phase and gives 
     }
     // Two cycles at ode_rtol and one Newton step, where the neighbour's orbit alone takes
     // the coarse phase as well.
-    const auto period = kite::return_map_cost(base, earlier[2].z);
+    const auto period = kite::return_map_cost(base, earlier[2]);
     REQUIRE(period);
     CHECK(metric(from_prediction, "orbit_iterations") == 1);
     CHECK(metric(from_prediction, "rhs_evaluations") < 2.5 * static_cast<double>(*period));
@@ -839,7 +839,9 @@ std::array<double, OrbitSeed::kDim> orbit_state(const Params& p) {
     const Result r = kite::simulate(p, Method::orbit, nullptr, nullptr, &seed);
     INFO(r.message);
     REQUIRE(r.status == Status::converged);
-    return seed.z;
+    std::array<double, OrbitSeed::kDim> z{};
+    std::copy_n(seed.z.begin(), OrbitSeed::kDim, z.begin());
+    return z;
 }
 
 // The largest difference between two Jacobians, relative to the larger of 1 and the

@@ -215,10 +215,10 @@ TEST_CASE("A polar of the paper's own laws gives the built-in model's orbit, Jac
         // the adaptive steps, and the map at 1e-10 with them, vary unevenly with the state:
         // the differences carry noise of about 1e-9 / step (docs/model.md), and take a
         // step of 1e-4 where the smooth law's take 1e-5.
-        REQUIRE(kite::return_map_jacobian(b, sb.z, kite::JacobianBy::variational).has_value());
+        REQUIRE(kite::return_map_jacobian(b, std::span(sb.z).first<kite::OrbitSeed::kDim>(), kite::JacobianBy::variational).has_value());
         b.ode_rtol = b.ode_atol = 1e-10;
-        const auto var = kite::return_map_jacobian(b, sb.z, kite::JacobianBy::variational);
-        const auto fd = kite::return_map_jacobian(b, sb.z, kite::JacobianBy::central_differences, 1e-4);
+        const auto var = kite::return_map_jacobian(b, std::span(sb.z).first<kite::OrbitSeed::kDim>(), kite::JacobianBy::variational);
+        const auto fd = kite::return_map_jacobian(b, std::span(sb.z).first<kite::OrbitSeed::kDim>(), kite::JacobianBy::central_differences, 1e-4);
         REQUIRE(var.has_value());
         REQUIRE(fd.has_value());
         double diff = 0.0, size = 1.0;

@@ -1,15 +1,19 @@
 // The elastic tether that can go slack (tether_EA > 0; docs/model.md, "The elastic
 // tether"): its stiff limit, a real line on the baseline, the energy balance with the
-// line's damping, the slack and taut events against a fine fixed step, and bad input.
+// line's damping, the slack and taut events against a fine fixed step, warm starts and
+// sweeps with the larger section, and bad input.
 #include "design_support.hpp"
 #include "support.hpp"
 
 #include "kite/simulate.hpp"
+#include "kite/sweep.hpp"
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
+#include <vector>
 
 using kite::Method;
 using kite::Params;
@@ -36,6 +40,15 @@ const Result& real_line() {
     return r;
 }
 
+double rel(double a, double b) { return std::abs(a - b) / std::abs(b); }
+
+// `p` integrated by the given integrator (1 RK4, 2 Dormand-Prince).
+Params with_integrator(Params p, int integrator) {
+    kite::apply_assignment(p, "integrator=" + std::to_string(integrator));
+    kite::finalize(p);
+    return p;
+}
+
 }  // namespace
 
 TEST_CASE("The rigid tether reports none of the elastic tether's metrics", "[tether]") {
@@ -54,7 +67,7 @@ TEST_CASE("Stiff limit: on design_v6's optimum cp approaches the rigid tether's 
     REQUIRE(metric(rigid, "tension_min_N") > 0.0);
     const double cp0 = metric(rigid, "cp");
     double last = 1.0, last_slack = 1e9;
-    for (const double EA : {1e7, 3e7, 1e8}) {
+    for (const double EA : {1e6, 1e7, 3e7, 1e8}) {
         const Result r = kite::simulate(v6_optimum(EA), Method::orbit);
         INFO("EA " << EA << ": " << r.message);
         REQUIRE(r.status == Status::converged);
@@ -132,3 +145,132 @@ TEST_CASE("Bad elastic tether input exits 2 naming the parameter", "[tether]") {
         CHECK(run.err.find(std::string(bad).substr(0, std::string(bad).find('='))) != std::string::npos);
     }
 }
+
+TEST_CASE("Near the stiff limit the orbit method starts from the rigid tether's orbit", "[tether]") {
+    // design_v6's optimum with EA = 1e6 N: from rest, the line's axial oscillation in the
+    // start-up throws the arm past vertical, so a march from rest never reaches an orbit.
+    const Params p = v6_optimum(1e6);
+    const Result from_rest = kite::simulate(with_integrator(p, 2), Method::converged);
+    CHECK(from_rest.status == Status::arm_out_of_range);
+    // The orbit method starts from the rigid tether's orbit and finds a stable orbit.
+    kite::OrbitSeed seed;
+    const Result r = kite::simulate(p, Method::orbit, nullptr, nullptr, &seed);
+    INFO(r.message);
+    REQUIRE(r.status == Status::converged);
+    CHECK(metric(r, "orbit_multiplier") < 1.0);
+    CHECK(metric(r, "tension_min_N") == 0.0);
+    REQUIRE(seed.valid());
+    CHECK(seed.dim == kite::OrbitSeed::kElasticDim);
+    // It attracts: a march from a state 1 % off it (arm speed and flywheel, the line's
+    // stretch) comes back to the same cycle.
+    kite::OrbitSeed off = seed;
+    off.jacobian = {};
+    off.z[2] *= 1.01;
+    off.z[3] *= 1.01;
+    off.z[kite::OrbitSeed::kDim] *= 1.01;
+    const Result march = kite::simulate(with_integrator(p, 2), Method::converged, nullptr, &off, nullptr);
+    INFO(march.message);
+    REQUIRE(march.status == Status::converged);
+    CHECK(metric(march, "orbit_iterations") > 2.0);  // the cycles marched
+    CHECK(rel(metric(march, "cp"), metric(r, "cp")) <= 1e-6);
+    CHECK(rel(metric(march, "slack_s"), metric(r, "slack_s")) <= 1e-5);
+}
+
+TEST_CASE("Warm starts with the elastic tether: its eight-coordinate seed", "[tether]") {
+    kite::OrbitSeed seed80;
+    const Result at80 = kite::simulate(with({"tether_EA=3e5", "WLOAD=80"}), Method::orbit, nullptr, nullptr, &seed80);
+    REQUIRE(at80.status == Status::converged);
+    REQUIRE(seed80.valid());
+    CHECK(seed80.dim == kite::OrbitSeed::kElasticDim);
+    // The stretch at the arm minimum is the section's seventh coordinate.
+    CHECK(seed80.z[kite::OrbitSeed::kDim] >= 0.0);
+    CHECK(seed80.z[kite::OrbitSeed::kDim] <= metric(at80, "stretch_max_m"));
+    const std::vector<double> a = seed80.to_array();
+    CHECK(a.size() == kite::OrbitSeed::kElasticSize);
+    CHECK(kite::OrbitSeed::from_array(a).to_array() == a);
+    CHECK_THROWS_AS(kite::OrbitSeed::from_array(std::vector<double>(a.begin(), a.end() - 1)), std::invalid_argument);
+
+    const Params p82 = with({"tether_EA=3e5", "WLOAD=82"});
+    const Result cold = kite::simulate(p82, Method::orbit);
+    const Result warm = kite::simulate(p82, Method::orbit, nullptr, &seed80, nullptr);
+    REQUIRE(cold.status == Status::converged);
+    REQUIRE(warm.status == Status::converged);
+    for (const char* name : {"cp", "period_s", "power_W", "slack_s", "stretch_max_m"}) {
+        INFO(name);
+        CHECK(rel(metric(warm, name), metric(cold, name)) <= 1e-7);
+    }
+    // The neighbour's orbit and Jacobian spare the start and the finite differences.
+    CHECK(metric(warm, "rhs_evaluations") < 0.6 * metric(cold, "rhs_evaluations"));
+
+    // A rigid tether's seed seeds the rigid orbit the elastic one starts from: the same
+    // answer.
+    kite::OrbitSeed rigid80;
+    REQUIRE(kite::simulate(with({"WLOAD=80"}), Method::orbit, nullptr, nullptr, &rigid80).status ==
+            Status::converged);
+    REQUIRE(rigid80.dim == kite::OrbitSeed::kDim);
+    const Result from_rigid = kite::simulate(p82, Method::orbit, nullptr, &rigid80, nullptr);
+    REQUIRE(from_rigid.status == Status::converged);
+    CHECK(rel(metric(from_rigid, "cp"), metric(cold, "cp")) <= 1e-7);
+    // An elastic seed given to the rigid tether is not its section's: a start from rest.
+    const Params rigid82 = with({"WLOAD=82"});
+    const Result r0 = kite::simulate(rigid82, Method::orbit);
+    const Result r1 = kite::simulate(rigid82, Method::orbit, nullptr, &seed80, nullptr);
+    CHECK(metric(r1, "rhs_evaluations") == metric(r0, "rhs_evaluations"));
+    CHECK(metric(r1, "cp") == metric(r0, "cp"));
+
+    // Predicted along a chain: the line's coordinates are extrapolated like the others;
+    // seeds of different sections are not mixed.
+    kite::OrbitSeed seed81;
+    REQUIRE(kite::simulate(with({"tether_EA=3e5", "WLOAD=81"}), Method::orbit, nullptr, nullptr, &seed81).status ==
+            Status::converged);
+    const std::vector<kite::OrbitSeed> two{seed80, seed81};
+    const std::vector<double> at{80.0, 81.0};
+    const kite::OrbitSeed next = kite::predict_seed(two, at, 82.0);
+    CHECK(next.dim == kite::OrbitSeed::kElasticDim);
+    for (int i : {kite::OrbitSeed::kDim, kite::OrbitSeed::kDim + 1}) {
+        const auto u = static_cast<std::size_t>(i);
+        CHECK(next.z[u] == Approx(2.0 * seed81.z[u] - seed80.z[u]).margin(1e-12));
+    }
+    const std::vector<kite::OrbitSeed> mixed{rigid80, seed81};
+    CHECK(kite::predict_seed(mixed, at, 82.0).to_array() == seed81.to_array());
+}
+
+TEST_CASE("A sweep with an elastic tether: warm chains, the same grid on 1 and 2 threads", "[tether]") {
+    const char* text = R"({"name": "e", "method": "orbit", "warm_start": %s, "base": {"tether_EA": 3e6},
+        "axes": [{"parameter": "WLOAD", "range": {"from": 60, "to": 100, "count": 9}}]})";
+    char warm_text[512], cold_text[512];
+    std::snprintf(warm_text, sizeof warm_text, text, "true");
+    std::snprintf(cold_text, sizeof cold_text, text, "false");
+    const auto warm = kite::parse_study(nlohmann::ordered_json::parse(warm_text), "e.json");
+    const auto cold = kite::parse_study(nlohmann::ordered_json::parse(cold_text), "e.json");
+    const auto pts = kite::expand(warm);
+    kite::SweepOptions one, two;
+    one.threads = 1;
+    two.threads = 2;
+    const auto w1 = kite::run_sweep(warm, pts, one);
+    const auto w2 = kite::run_sweep(warm, pts, two);
+    const auto c2 = kite::run_sweep(cold, pts, two);
+    CHECK(kite_test::without_seconds(kite::grid_json(warm, pts, w1).dump(2)) ==
+          kite_test::without_seconds(kite::grid_json(warm, pts, w2).dump(2)));
+    const auto gw = kite::grid_json(warm, pts, w1), gc = kite::grid_json(cold, pts, c2);
+    std::vector<double> ratios;  // warm over cold, at the points a chain seeds
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+        const auto& a = gw["points"][i];
+        const auto& b = gc["points"][i];
+        INFO("point " << i);
+        REQUIRE(a["status"] == "converged");
+        REQUIRE(b["status"] == "converged");
+        CHECK(rel(a["metrics"]["cp"].get<double>(), b["metrics"]["cp"].get<double>()) <= 1e-7);
+        if (i % 8 != 0)
+            ratios.push_back(a["metrics"]["rhs_evaluations"].get<double>() /
+                             b["metrics"]["rhs_evaluations"].get<double>());
+    }
+    // The chains of 8 start cold at points 0 and 8; the others start from the orbits
+    // before them. A point whose Newton step stalls refreshes its Jacobian by finite
+    // differences and can cost more than a cold start: the median is what a chain saves.
+    REQUIRE(ratios.size() == 7);
+    std::sort(ratios.begin(), ratios.end());
+    INFO("median warm / cold right-hand sides " << ratios[3]);
+    CHECK(ratios[3] < 0.7);
+}
+

@@ -411,30 +411,29 @@ std::optional<Failure> to_next_minimum(In& in, double t_limit, const Leg& leg = 
 }
 
 // A section point as a warm-start seed, with the period and (if given) the return
-// map's Jacobian, and back.
-// A seed holds the rigid tether's section (OrbitSeed::kDim coordinates): the elastic
-// tether's orbit, with two more, gives none (an empty seed) and takes none (simulate
-// passes it no warm seed).
+// map's Jacobian, and back. A seed holds the section of the system that found it: the
+// rigid tether's (OrbitSeed::kDim coordinates) or the elastic tether's (two more).
 static_assert(kSectionDim == OrbitSeed::kDim);
 using SectionMatrix = Eigen::Matrix<double, kSectionDim, kSectionDim>;
 template <int N>
 OrbitSeed make_seed(const Eigen::Matrix<double, N, 1>& z, double period,
                     const std::type_identity_t<Eigen::Matrix<double, N, N>>* J) {
+    static_assert(N == OrbitSeed::kDim || N == OrbitSeed::kElasticDim);
     OrbitSeed s;
-    if constexpr (N != kSectionDim) return s;
-    for (int i = 0; i < kSectionDim; ++i) s.z[static_cast<std::size_t>(i)] = z[i];
+    s.dim = N;
+    for (int i = 0; i < N; ++i) s.z[static_cast<std::size_t>(i)] = z[i];
     s.period = period;
     if (J)
-        for (int i = 0; i < kSectionDim; ++i)
-            for (int j = 0; j < kSectionDim; ++j)
-                s.jacobian[static_cast<std::size_t>(i * kSectionDim + j)] = (*J)(i, j);
+        for (int i = 0; i < N; ++i)
+            for (int j = 0; j < N; ++j) s.jacobian[static_cast<std::size_t>(i * N + j)] = (*J)(i, j);
     return s;
 }
-template <class Vec = Section>
-Vec to_section(const std::array<double, OrbitSeed::kDim>& a) {
-    static_assert(Vec::RowsAtCompileTime == kSectionDim, "a seed holds the rigid tether's section only");
+// The first coordinates of `a` as a section point of Vec's dimension.
+template <class Vec = Section, std::size_t M>
+Vec to_section(const std::array<double, M>& a) {
+    static_assert(static_cast<std::size_t>(Vec::RowsAtCompileTime) <= M);
     Vec z;
-    for (int i = 0; i < kSectionDim; ++i) z[i] = a[static_cast<std::size_t>(i)];
+    for (int i = 0; i < Vec::RowsAtCompileTime; ++i) z[i] = a[static_cast<std::size_t>(i)];
     return z;
 }
 

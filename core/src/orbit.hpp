@@ -222,6 +222,8 @@ public:
             if (auto a = start_from_rest()) return std::move(*a);
         } else {
             start_from_seed(*seed);
+            if constexpr (kDim != kSectionDim)
+                if (!have_J_) warm_up();
         }
         if (kind_ == Kind::warm && coarse_ && have_J_ && seed->predicted_error >= 0.0 &&
             seed->predicted_error <= kFineStartPrediction) {
@@ -263,23 +265,26 @@ private:
                                    "just engaged on a flywheel at rest)",
                                    0, transient_coarse);
         z_ = sys().section_of(in_);
+        warm_up();
+        return std::nullopt;
+    }
+
+    // Warm-up cycles from z_ (at the coarse tolerance in the coarse phase).
+    void warm_up() {
         if (coarse_) set_coarse();
         for (int k = 0; k < kWarmupCycles; ++k) {
             Cycle cw{m_};
             if (return_map(m_, in_, budget_, z_, cw)) break;
             z_ = cw.z1;
         }
-        return std::nullopt;
     }
 
+    // simulate() passes only seeds of the system's dimension.
     void start_from_seed(const OrbitSeed& seed) {
-        if constexpr (kDim == kSectionDim) {
-            z_ = to_section<Vec>(seed.z);
-            for (int i = 0; i < kSectionDim; ++i)
-                for (int j = 0; j < kSectionDim; ++j)
-                    J_(i, j) = seed.jacobian[static_cast<std::size_t>(i * kSectionDim + j)];
-            have_J_ = J_.allFinite() && J_.cwiseAbs().maxCoeff() > 0.0;
-        }
+        z_ = to_section<Vec>(seed.z);
+        for (int i = 0; i < kDim; ++i)
+            for (int j = 0; j < kDim; ++j) J_(i, j) = seed.jacobian_at(i, j);
+        have_J_ = J_.allFinite() && J_.cwiseAbs().maxCoeff() > 0.0;
     }
 
     // The first cycle, with its variational equations: they give J (and replace a warm

@@ -64,27 +64,34 @@ IntegratorKind integrator_for(const Params& p, Method method) {
 }
 
 bool OrbitSeed::valid() const {
+    if (dim != kDim && dim != kElasticDim) return false;
     if (!(period > 0.0) || !std::isfinite(period)) return false;
     for (const double v : z)
         if (!std::isfinite(v)) return false;
     return true;
 }
 
-std::array<double, OrbitSeed::kSize> OrbitSeed::to_array() const {
-    std::array<double, kSize> a{};
-    std::copy(z.begin(), z.end(), a.begin());
-    a[kDim] = period;
-    std::copy(jacobian.begin(), jacobian.end(), a.begin() + kDim + 1);
+std::vector<double> OrbitSeed::to_array() const {
+    const auto n = static_cast<std::size_t>(dim);
+    std::vector<double> a(size_for(dim));
+    std::copy_n(z.begin(), n, a.begin());
+    a[n] = period;
+    std::copy_n(jacobian.begin(), n * n, a.begin() + static_cast<std::ptrdiff_t>(n) + 1);
     return a;
 }
 
-OrbitSeed OrbitSeed::from_array(const std::array<double, kSize>& a) {
+OrbitSeed OrbitSeed::from_array(std::span<const double> a) {
+    if (a.size() != kSize && a.size() != kElasticSize)
+        throw std::invalid_argument("OrbitSeed: expected " + std::to_string(kSize) + " or " +
+                                    std::to_string(kElasticSize) + " values, got " + std::to_string(a.size()));
     for (const double v : a)
         if (!std::isfinite(v)) throw std::invalid_argument("OrbitSeed: every value must be finite");
     OrbitSeed s;
-    std::copy(a.begin(), a.begin() + kDim, s.z.begin());
-    s.period = a[kDim];
-    std::copy(a.begin() + kDim + 1, a.end(), s.jacobian.begin());
+    s.dim = a.size() == kSize ? kDim : kElasticDim;
+    const auto n = static_cast<std::size_t>(s.dim);
+    std::copy_n(a.begin(), n, s.z.begin());
+    s.period = a[n];
+    std::copy_n(a.begin() + static_cast<std::ptrdiff_t>(n) + 1, n * n, s.jacobian.begin());
     return s;
 }
 
@@ -97,7 +104,7 @@ OrbitSeed predict_seed(std::span<const OrbitSeed> earlier, std::span<const doubl
     const auto seed = [&](std::size_t k) -> const OrbitSeed& { return earlier[first + k]; };
     const auto pos = [&](std::size_t k) { return at[first + k]; };
     for (std::size_t k = 0; k < n; ++k)
-        if (!seed(k).valid() || !std::isfinite(pos(k))) return newest;
+        if (!seed(k).valid() || seed(k).dim != newest.dim || !std::isfinite(pos(k))) return newest;
     for (std::size_t k = 0; k + 1 < n; ++k)
         if (!(pos(k) != pos(k + 1))) return newest;
     if (n < 2 || !std::isfinite(next)) return newest;
@@ -116,7 +123,7 @@ OrbitSeed predict_seed(std::span<const OrbitSeed> earlier, std::span<const doubl
         return std::pair{quad[0] * value(seed(0)) + quad[1] * value(seed(1)) + quad[2] * value(seed(2)), l};
     };
     double spread = 0.0;
-    for (int i = 0; i < OrbitSeed::kDim; ++i) {
+    for (int i = 0; i < newest.dim; ++i) {
         const auto u = static_cast<std::size_t>(i);
         if (seed(n - 2).z[u] == newest.z[u]) continue;
         const auto [v, l] = extrapolate([&](const OrbitSeed& s) { return s.z[u]; });
@@ -282,7 +289,7 @@ std::optional<Result> newton_again(const Model& m, In& in, Budget& budget, std::
                                    int& iterations) {
     using Solver = OrbitSolver<In>;
     const OrbitSeed seed = make_seed(in.system().section_of(in), e.period, nullptr);
-    if (!seed.valid()) return std::nullopt;  // the elastic tether's section makes no seed
+    if (!seed.valid()) return std::nullopt;
     In attempt(in);
     const std::size_t trace_size = trace ? trace->size() : 0;
     Budget second = budget;
@@ -367,7 +374,7 @@ Result run_marching(const Model& m, In& in, Method method, std::vector<TraceRow>
     Budget budget;
     if (method == Method::converged && warm && warm->valid()) {
         const std::size_t trace_start = trace ? trace->size() : 0;
-        if constexpr (In::System::kDim == kSectionDim) in.place(to_section(warm->z));
+        in.place(to_section<typename In::System::Coords>(warm->z));
         if (!check_state(in)) {
             Result r = run_converged(m, in, trace, true, budget, out);
             if (r.status == Status::converged) return r;
@@ -403,6 +410,34 @@ Result run_counted(const Model& m, Method method, std::vector<TraceRow>* trace, 
 }
 using ElasticSystem = KiteSystemT<SteadyWind, ElasticTether>;
 
+// The elastic tether's orbit method starts from the rigid tether's orbit, where there is
+// one: its section point, with the line stretched to carry the rigid tether's tension
+// there and not stretching (V1A = 0), and its period; no Jacobian. Near the stiff limit
+// this is close to the elastic orbit, and it spares the start-up transient from rest,
+// whose axial oscillation of the line can throw the arm past its limits. An empty seed
+// where the rigid tether has no orbit. `rhs` and `simulated` get the rigid solve's cost.
+OrbitSeed elastic_seed_from_rigid(const Params& p, const OrbitSeed* rigid_warm, double& rhs, double& simulated) {
+    Params rigid = p;
+    rigid.tether_EA = 0.0;
+    OrbitSeed seed;
+    const Result r = simulate(rigid, Method::orbit, nullptr, rigid_warm, &seed);
+    rhs = r.metrics.get("rhs_evaluations").value_or(0.0);
+    simulated = r.metrics.get("simulated_s").value_or(0.0);
+    if (r.status != Status::converged || !seed.valid()) return {};
+    const Model m(rigid);
+    const KiteSystem sys(m);
+    Dopri5<KiteSystem> in(sys);
+    in.place(to_section(seed.z));
+    const Model me(p);
+    OrbitSeed out;
+    out.dim = OrbitSeed::kElasticDim;
+    std::copy_n(seed.z.begin(), OrbitSeed::kDim, out.z.begin());
+    out.z[OrbitSeed::kDim] = std::max(in.a.Ft, 0.0) / me.line_k;
+    out.z[OrbitSeed::kDim + 1] = 0.0;
+    out.period = seed.period;
+    return out;
+}
+
 }  // namespace
 
 Result simulate(const Params& p, Method method, std::vector<TraceRow>* trace) {
@@ -425,25 +460,42 @@ Result simulate(const Params& p, Method method, std::vector<TraceRow>* trace, co
     if (out) *out = OrbitSeed{};
     const std::size_t trace_start = trace ? trace->size() : 0;
     const bool dopri5 = integrator_for(p, method) == IntegratorKind::dopri5;
-    // The elastic tether's orbit has two more section coordinates than a seed holds: it
-    // starts cold, and gives no seed.
-    Result r = !m.elastic ? (dopri5 ? run_counted<Dopri5>(m, method, trace, warm, out)
-                                    : run_counted<Rk4>(m, method, trace, warm, out))
-                          : (dopri5 ? run_counted<Dopri5, ElasticSystem>(m, method, trace, nullptr, out)
-                                    : run_counted<Rk4, ElasticSystem>(m, method, trace, nullptr, out));
+    Result r;
+    if (!m.elastic) {
+        const OrbitSeed* fit = warm && warm->dim == OrbitSeed::kDim ? warm : nullptr;
+        r = dopri5 ? run_counted<Dopri5>(m, method, trace, fit, out) : run_counted<Rk4>(m, method, trace, fit, out);
+    } else {
+        // A seed of the rigid tether's section seeds only the rigid orbit the elastic
+        // tether's orbit method starts from.
+        const OrbitSeed* fit = warm && warm->dim == OrbitSeed::kElasticDim ? warm : nullptr;
+        OrbitSeed from_rigid;
+        double rigid_rhs = 0.0, rigid_s = 0.0;
+        if (!fit && method == Method::orbit && dopri5) {
+            from_rigid = elastic_seed_from_rigid(p, warm && warm->dim == OrbitSeed::kDim ? warm : nullptr, rigid_rhs,
+                                                 rigid_s);
+            if (from_rigid.valid()) fit = &from_rigid;
+        }
+        r = dopri5 ? run_counted<Dopri5, ElasticSystem>(m, method, trace, fit, out)
+                   : run_counted<Rk4, ElasticSystem>(m, method, trace, fit, out);
+        if (rigid_rhs > 0.0) {
+            r.metrics.set("rhs_evaluations", r.metrics.get("rhs_evaluations").value_or(0.0) + rigid_rhs);
+            r.metrics.set("simulated_s", r.metrics.get("simulated_s").value_or(0.0) + rigid_s);
+        }
+    }
     if (trace && !is_success(r.status)) trace->resize(trace_start);
     if (out && !is_success(r.status)) *out = OrbitSeed{};
     return r;
 }
 
 std::optional<std::array<double, OrbitSeed::kDim * OrbitSeed::kDim>> return_map_jacobian(
-    const Params& p, const std::array<double, OrbitSeed::kDim>& z0, JacobianBy by, double step) {
+    const Params& p, std::span<const double, OrbitSeed::kDim> z0, JacobianBy by, double step) {
     const Model m(p);
     if (m.elastic) return std::nullopt;  // the elastic tether's section has two more coordinates
     const KiteSystem sys(m);
     Dopri5<KiteSystem> in(sys);
     Budget budget;
-    const Section z = to_section(z0);
+    Section z;
+    for (int i = 0; i < OrbitSeed::kDim; ++i) z[i] = z0[static_cast<std::size_t>(i)];
     Cycle c{m};
     const auto jacobian = [&]() -> std::optional<std::array<double, OrbitSeed::kDim * OrbitSeed::kDim>> {
         if (return_map(m, in, budget, z, c, {Sampling::none, kInf, by == JacobianBy::variational}))
@@ -464,7 +516,10 @@ std::optional<std::array<double, OrbitSeed::kDim * OrbitSeed::kDim>> return_map_
                 J.col(j) = (cp.z1 - cm.z1) / (2.0 * dz);
             }
         }
-        return make_seed(z, 1.0, &J).jacobian;
+        std::array<double, OrbitSeed::kDim * OrbitSeed::kDim> out{};
+        for (int i = 0; i < OrbitSeed::kDim; ++i)
+            for (int j = 0; j < OrbitSeed::kDim; ++j) out[static_cast<std::size_t>(i * OrbitSeed::kDim + j)] = J(i, j);
+        return out;
     };
     try {
         return jacobian();
@@ -473,14 +528,22 @@ std::optional<std::array<double, OrbitSeed::kDim * OrbitSeed::kDim>> return_map_
     }
 }
 
-std::optional<long> return_map_cost(const Params& p, const std::array<double, OrbitSeed::kDim>& z) {
-    const Model m(p);
-    const KiteSystem sys(m);
-    Dopri5<KiteSystem> in(sys);
+namespace {
+template <class Sys>
+std::optional<long> cycle_cost(const Model& m, const OrbitSeed& at) {
+    const Sys sys(m);
+    Dopri5<Sys> in(sys);
     Budget budget;
-    Cycle c{m};
-    if (return_map(m, in, budget, to_section(z), c)) return std::nullopt;
+    Cycle<Sys::kDim> c{m};
+    if (return_map(m, in, budget, to_section<typename Sys::Coords>(at.z), c)) return std::nullopt;
     return sys.rhs_evaluations;
+}
+}  // namespace
+
+std::optional<long> return_map_cost(const Params& p, const OrbitSeed& at) {
+    const Model m(p);
+    if (at.dim != (m.elastic ? OrbitSeed::kElasticDim : OrbitSeed::kDim)) return std::nullopt;
+    return m.elastic ? cycle_cost<ElasticSystem>(m, at) : cycle_cost<KiteSystem>(m, at);
 }
 
 void write_trace_csv(std::ostream& out, const std::vector<TraceRow>& rows) {

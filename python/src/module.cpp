@@ -193,10 +193,12 @@ py::dict trace_dict(const std::vector<kite::TraceRow>& rows) {
 
 std::optional<kite::OrbitSeed> read_seed(const std::optional<py::array_t<double, py::array::c_style | py::array::forcecast>>& a) {
     if (!a) return std::nullopt;
-    if (a->ndim() != 1 || static_cast<std::size_t>(a->size()) != kite::OrbitSeed::kSize)
+    const auto size = static_cast<std::size_t>(a->size());
+    if (a->ndim() != 1 || (size != kite::OrbitSeed::kSize && size != kite::OrbitSeed::kElasticSize))
         throw InputError("warm: expected the seed of an earlier result (" + std::to_string(kite::OrbitSeed::kSize) +
-                         " numbers, result.seed), got an array of " + std::to_string(a->size()));
-    std::array<double, kite::OrbitSeed::kSize> v{};
+                         " numbers, or " + std::to_string(kite::OrbitSeed::kElasticSize) +
+                         " with an elastic tether: result.seed), got an array of " + std::to_string(a->size()));
+    std::vector<double> v(size);
     const auto r = a->unchecked<1>();
     for (std::size_t i = 0; i < v.size(); ++i) v[i] = r(static_cast<py::ssize_t>(i));
     try {

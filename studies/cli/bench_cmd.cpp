@@ -187,7 +187,7 @@ double periods_of(const Params& p, const Result& r) {
     OrbitSeed seed;
     const Result again = simulate(p, Method::orbit, nullptr, nullptr, &seed);
     if (!seed.valid() || !is_success(again.status)) return std::numeric_limits<double>::quiet_NaN();
-    const auto cycle = return_map_cost(p, seed.z);
+    const auto cycle = return_map_cost(p, seed);
     const auto rhs = r.metrics.get("rhs_evaluations");
     if (!cycle || *cycle <= 0 || !rhs) return std::numeric_limits<double>::quiet_NaN();
     return *rhs / static_cast<double>(*cycle);

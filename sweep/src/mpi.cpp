@@ -103,8 +103,7 @@ std::vector<engine::Work> work_of(const Json& j) {
     for (const auto& item : j.at("work")) {
         engine::Work w{item.at(0).get<std::size_t>(), item.at(1).get<std::size_t>(), {}};
         for (std::size_t s = 2; s < item.size(); ++s) {
-            std::array<double, OrbitSeed::kSize> v{};
-            for (std::size_t k = 0; k < v.size(); ++k) v[k] = item.at(s).at(k).get<double>();
+            const auto v = item.at(s).get<std::vector<double>>();
             w.seeds.push_back(OrbitSeed::from_array(v));
         }
         out.push_back(w);

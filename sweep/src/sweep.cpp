@@ -139,8 +139,8 @@ private:
     }
 
     OrbitSeed seed_of(const Json& a) const {
-        std::array<double, OrbitSeed::kSize> v{};
-        if (!a.is_array() || a.size() != v.size()) damaged();
+        if (!a.is_array() || (a.size() != OrbitSeed::kSize && a.size() != OrbitSeed::kElasticSize)) damaged();
+        std::vector<double> v(a.size());
         for (std::size_t k = 0; k < v.size(); ++k) {
             if (!a[k].is_number()) damaged();
             v[k] = a[k].get<double>();

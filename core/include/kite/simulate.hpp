@@ -106,15 +106,22 @@ struct Result {
 // its orbit (a warm start). A plain value: `to_array`/`from_array` turn it into doubles
 // for a checkpoint file.
 struct OrbitSeed {
+    // The rigid tether's section has six coordinates; the elastic tether's adds two.
     static constexpr int kDim = 6;
+    static constexpr int kElasticDim = kDim + 2;
+    static constexpr int kMaxDim = kElasticDim;
+    // The number of coordinates: kDim, or kElasticDim for an orbit with an elastic tether.
+    int dim = kDim;
     // At the arm minimum: theta (rad), phi (rad), V2A (m/s), omegaF (rad/s), and the shift
     // to alpha_asc in progress there: seconds since it started (tAOA when it is over) and
-    // the alpha it started from (rad; alpha_asc when it is over).
-    std::array<double, kDim> z{};
+    // the alpha it started from (rad; alpha_asc when it is over). With an elastic tether,
+    // then the line's stretch (m) and its rate V1A (m/s). Entries from dim on are zero.
+    std::array<double, kMaxDim> z{};
     double period = 0.0;  // s; 0 marks an empty seed
-    // The return map's Jacobian at z in the units of z (row-major), or all zero when
-    // unknown. It saves the orbit method the finite differences of a cold start.
-    std::array<double, kDim * kDim> jacobian{};
+    // The return map's Jacobian at z in the units of z (row-major, dim x dim, in the first
+    // dim * dim entries; the rest zero), or all zero when unknown. It saves the orbit
+    // method the finite differences of a cold start.
+    std::array<double, kMaxDim * kMaxDim> jacobian{};
 
     // A seed made by predict_seed: its estimated distance from the orbit, in the orbit
     // method's scaled norm (each coordinate over the larger of its magnitude and 1);
@@ -122,11 +129,19 @@ struct OrbitSeed {
     // (docs/methods.md, "Warm starts and OrbitSeed"). Not part of to_array: a stored seed is a found orbit.
     double predicted_error = -1.0;
 
+    // The number of doubles to_array gives for a seed of `dim` coordinates: the section
+    // point, the period and the Jacobian (43 for the rigid tether, 73 for the elastic one).
+    static constexpr std::size_t size_for(int n) {
+        return static_cast<std::size_t>(n) + 1 + static_cast<std::size_t>(n) * static_cast<std::size_t>(n);
+    }
     static constexpr std::size_t kSize = kDim + 1 + kDim * kDim;
+    static constexpr std::size_t kElasticSize = kElasticDim + 1 + kElasticDim * kElasticDim;
     bool valid() const;
-    std::array<double, kSize> to_array() const;
-    // Throws std::invalid_argument unless every value is finite.
-    static OrbitSeed from_array(const std::array<double, kSize>& a);
+    double jacobian_at(int i, int j) const { return jacobian[static_cast<std::size_t>(i * dim + j)]; }
+    std::vector<double> to_array() const;
+    // Throws std::invalid_argument unless the size is kSize or kElasticSize and every
+    // value is finite.
+    static OrbitSeed from_array(std::span<const double> a);
 };
 
 // A seed for the next point of a chain of evaluations: the orbits `earlier` (oldest
@@ -154,20 +169,22 @@ Result simulate(const Params& p, Method method, std::vector<TraceRow>* trace, co
                 OrbitSeed* out);
 
 // The Jacobian of the orbit method's return map (arm minimum to arm minimum, Dormand-
-// Prince at ode_rtol) at the section state z (OrbitSeed's coordinates), row-major: by the
+// Prince at ode_rtol) at the section state z (the rigid tether's: OrbitSeed's first kDim
+// coordinates), row-major: by the
 // cycle's variational equations, as the orbit method takes it, or by central differences
 // with a relative step `step`. `p` must have passed finalize(). Empty when the cycle from
 // z fails, or (variational) when the variational equations are refused (a mode they do
 // not follow, or unstable growth; README, "How it computes"). For tests and diagnostics.
 enum class JacobianBy { variational, central_differences };
 std::optional<std::array<double, OrbitSeed::kDim * OrbitSeed::kDim>> return_map_jacobian(
-    const Params& p, const std::array<double, OrbitSeed::kDim>& z, JacobianBy by, double step = 1e-5);
+    const Params& p, std::span<const double, OrbitSeed::kDim> z0, JacobianBy by, double step = 1e-5);
 
-// The right-hand sides one cycle of the orbit method's return map takes from the section
-// state z (Dormand-Prince at ode_rtol, as the reported cycle is integrated): a period's
-// worth of work, the unit `kite bench` counts an evaluation's cost in. Empty when the
-// cycle fails. `p` must have passed finalize().
-std::optional<long> return_map_cost(const Params& p, const std::array<double, OrbitSeed::kDim>& z);
+// The right-hand sides one cycle of the orbit method's return map takes from the seed's
+// section point (Dormand-Prince at ode_rtol, as the reported cycle is integrated; the
+// elastic tether's section for a seed of its dimension): a period's worth of work, the
+// unit `kite bench` counts an evaluation's cost in. Empty when the cycle fails, or when
+// the seed's dimension is not the tether's. `p` must have passed finalize().
+std::optional<long> return_map_cost(const Params& p, const OrbitSeed& at);
 
 // Writes the trace as CSV with a header naming each column and its unit (angles in deg).
 void write_trace_csv(std::ostream& out, const std::vector<TraceRow>& rows);
