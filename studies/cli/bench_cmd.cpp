@@ -324,26 +324,35 @@ std::array<double, 2> baseline_throughput(const Params& base, const Result& ref)
 }
 
 // The elastic tether's cost on the baseline against the rigid tether's: orbit
-// evaluations, cold, one thread, at a real line's stiffness and two stiff ones (the
-// line's axial mode is stiff: its period falls as 1/sqrt(EA), and the explicit
-// integrator's step with it).
+// evaluations, one thread, at a real line's stiffness and two stiff ones (the line's
+// axial mode is stiff: its period falls as 1/sqrt(EA), and the explicit integrator's step
+// with it); cold (from the rigid tether's orbit), and warm from the elastic orbit of
+// WLOAD = 81 N.
 void elastic_baseline(const Params& base, double rigid_rate, const Result& rigid) {
-    std::printf("elastic tether, baseline, orbit method, one thread, cold, against the rigid tether's %.3f ms "
+    const double rigid_rhs = rigid.metrics.get("rhs_evaluations").value_or(1.0);
+    std::printf("elastic tether, baseline, orbit method, one thread, against the rigid tether's cold %.3f ms "
                 "(%.0f right-hand sides):\n",
-                1e3 / rigid_rate, rigid.metrics.get("rhs_evaluations").value_or(-1));
+                1e3 / rigid_rate, rigid_rhs);
+    const auto nan = std::numeric_limits<double>::quiet_NaN();
     for (const double EA : {3e5, 1e7, 1e8}) {
         Params p = base;
         set_user(p, "tether_EA", EA, "bench");
         finalize(p, "bench");
-        Result r;
+        Result r, w;
         const double rate = throughput(p, nullptr, r);
+        const OrbitSeed seed = orbit_at_load(p, 81.0);
+        const double warm_rate = throughput(p, seed.valid() ? &seed : nullptr, w);
         const double rhs = r.metrics.get("rhs_evaluations").value_or(-1);
-        std::printf("  tether_EA = %.0e N: %-10s %.3f ms each (%.1fx), %.0f right-hand sides (%.1fx), slack %s s per "
-                    "cycle, cp %s\n",
+        const double warm_rhs = w.metrics.get("rhs_evaluations").value_or(-1);
+        std::printf("  tether_EA = %.0e N: %-10s %.3f ms each (%.1fx), %.0f right-hand sides (%.1fx, %.2f periods' "
+                    "worth), slack %s s per cycle, cp %s\n",
                     EA, std::string(status_name(r.status)).c_str(), 1e3 / rate, rigid_rate / rate, rhs,
-                    rhs / rigid.metrics.get("rhs_evaluations").value_or(1.0),
-                    fixed(r.metrics.get("slack_s").value_or(std::numeric_limits<double>::quiet_NaN()), 3).c_str(),
-                    fixed(r.metrics.get("cp").value_or(std::numeric_limits<double>::quiet_NaN()), 5).c_str());
+                    rhs / rigid_rhs, periods_of(p, r), fixed(r.metrics.get("slack_s").value_or(nan), 3).c_str(),
+                    fixed(r.metrics.get("cp").value_or(nan), 5).c_str());
+        std::printf("    warm from the orbit of WLOAD = 81 N: %.3f ms each (%.1fx), %.0f right-hand sides (%.1fx, %.2f "
+                    "periods' worth), |dCp|/Cp against cold %s\n",
+                    1e3 / warm_rate, rigid_rate / warm_rate, warm_rhs, warm_rhs / rigid_rhs, periods_of(p, w),
+                    sci(std::abs(w.metrics.get("cp").value_or(nan) / r.metrics.get("cp").value_or(nan) - 1.0)).c_str());
     }
     std::printf("\n");
 }
