@@ -7,6 +7,7 @@
 
 #include "kite/simulate.hpp"
 #include "kite/sweep.hpp"
+#include "kite/transient.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -272,5 +273,38 @@ TEST_CASE("A sweep with an elastic tether: warm chains, the same grid on 1 and 2
     std::sort(ratios.begin(), ratios.end());
     INFO("median warm / cold right-hand sides " << ratios[3]);
     CHECK(ratios[3] < 0.7);
+}
+
+TEST_CASE("Transients with the elastic line: the orbit held without a gust, a gust ridden without a push", "[tether]") {
+    // No gust: the march from the eight-coordinate orbit stays on it.
+    const Params p = with({"tether_EA=3e5"});
+    const Result orbit = kite::simulate(p, Method::orbit);
+    REQUIRE(orbit.status == Status::converged);
+    const kite::TransientResult still = kite::run_transient(p, kite::WindHistory::constant(p.V0), 60.0);
+    INFO(still.message);
+    REQUIRE(still.status == Status::recovered);
+    const auto t = [](const kite::TransientResult& r, const char* name) {
+        INFO("transient metric " << name);
+        REQUIRE(r.metrics.get(name).has_value());
+        return *r.metrics.get(name);
+    };
+    CHECK(rel(t(still, "mean_power_W"), metric(orbit, "power_W")) <= 1e-6);
+    CHECK(rel(t(still, "tension_max_N"), metric(orbit, "tension_max_N")) <= 1e-6);
+    CHECK(t(still, "tension_min_N") == 0.0);
+    CHECK(metric(still.last_cycle, "slack_s") == Approx(metric(orbit, "slack_s")).epsilon(1e-6));
+    // A 2 m/s gust over 10 s: the line never pushes, and the orbit is regained; the soft
+    // line takes the gust's peak with less tension than the rigid rod.
+    const Params g = with({"tether_EA=3e5", "gust_amplitude=2", "gust_duration=10", "gust_start=2"});
+    const kite::TransientResult r = kite::run_transient(g, kite::WindHistory::of(g));
+    INFO(r.message);
+    REQUIRE(r.status == Status::recovered);
+    CHECK(t(r, "tension_min_N") == 0.0);
+    CHECK(t(r, "tension_max_N") > 1.2 * metric(orbit, "tension_max_N"));
+    CHECK(t(r, "recovery_s") > 10.0);
+    const Params rigid = with({"gust_amplitude=2", "gust_duration=10", "gust_start=2"});
+    const kite::TransientResult rr = kite::run_transient(rigid, kite::WindHistory::of(rigid));
+    REQUIRE(rr.status == Status::recovered);
+    CHECK(t(r, "tension_max_N") < t(rr, "tension_max_N"));
+    CHECK(t(rr, "tension_min_N") < 0.0);
 }
 

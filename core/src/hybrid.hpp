@@ -636,5 +636,6 @@ private:
 
 using KiteSystem = KiteSystemT<SteadyWind>;
 using GustySystem = KiteSystemT<VaryingWind>;
+using GustyElasticSystem = KiteSystemT<VaryingWind, ElasticTether>;
 
 }  // namespace kite::detail

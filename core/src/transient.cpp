@@ -294,8 +294,10 @@ namespace {
 
 // The distance of an arm minimum (section z, the cycle's period T) from the orbit's: the
 // largest of its period's relative change and each of theta, phi, V2A and omegaF's
-// change relative to its magnitude or its natural unit (1 rad, 1 m/s, 1 rad/s).
-double orbit_distance(const detail::Section& z, double T, const OrbitSeed& orbit) {
+// change relative to its magnitude or its natural unit (1 rad, 1 m/s, 1 rad/s), for
+// either tether's section.
+template <class Vec>
+double orbit_distance(const Vec& z, double T, const OrbitSeed& orbit) {
     double d = std::abs(T - orbit.period) / orbit.period;
     for (int i = 0; i < 4; ++i) {
         const double a = z[i], b = orbit.z[static_cast<std::size_t>(i)];
@@ -306,50 +308,20 @@ double orbit_distance(const detail::Section& z, double T, const OrbitSeed& orbit
 
 }  // namespace
 
-TransientResult run_transient(const Params& p, const WindHistory& wind, double min_duration, std::vector<TraceRow>* trace,
-                              std::vector<double>* trace_V0, const OrbitSeed* warm, OrbitSeed* out) {
-    TransientResult r;
-    if (p.tether_EA > 0.0) {
-        // The gusty system and the orbit's seed it starts from are the rigid tether's.
-        r.status = Status::solver_failed;
-        r.message = "transients model the rigid tether only: tether_EA = " + num(p.tether_EA) +
-                    " N is not supported by the transient method (set tether_EA = 0)";
-        return r;
-    }
-    OrbitSeed seed;
-    r.steady = simulate(p, Method::orbit, nullptr, warm, &seed);
-    if (out) *out = seed;
-    if (!is_success(r.steady.status)) {
-        r.status = r.steady.status;
-        r.message = "no steady orbit to start from: " + r.steady.message;
-        return r;
-    }
-    OrbitSeed target = seed;
-    r.target = r.steady;
-    const double V_end = wind.final_speed();
-    if (V_end != p.V0) {
-        Params q = p;
-        if (!(V_end > 0.0)) {
-            r.status = Status::no_oscillation;
-            r.message = "the wind settles at V0 = " + num(V_end) + " m/s: there is no orbit to regain";
-            return r;
-        }
-        q.V0 = V_end;
-        r.target = simulate(q, Method::orbit, nullptr, &seed, &target);
-        if (!is_success(r.target.status)) {
-            r.status = r.target.status;
-            r.message = "no orbit at the wind's final V0 = " + num(V_end) + " m/s to regain: " + r.target.message;
-            return r;
-        }
-    }
+namespace {
 
+// The march through the wind from the orbit `seed` until `target` is regained, into `r`
+// (whose steady and target results are set), by the gusty system of either tether.
+template <class Sys>
+void ride(const Params& p, const WindHistory& wind, double min_duration, std::vector<TraceRow>* trace,
+          std::vector<double>* trace_V0, const OrbitSeed& seed, const OrbitSeed& target, TransientResult& r) {
     const Model m(p);
-    GustySystem sys(m);
+    Sys sys(m);
     sys.set_wind(&wind);
     const double jump = wind.jump_time();
     sys.after_jump = !(jump > 0.0);  // a step at the start (or none) is in force from t = 0
-    Dopri5<GustySystem> in(sys);
-    in.place(detail::to_section(seed.z));
+    Dopri5<Sys> in(sys);
+    in.place(detail::to_section<typename Sys::Coords>(seed.z));
 
     const double t_settled = wind.settled_at();
     const double t_end = t_settled + p.transient_limit;
@@ -481,8 +453,44 @@ TransientResult run_transient(const Params& p, const WindHistory& wind, double m
     for (const char* k : {"power_W", "period_s", "tension_max_N", "tension_min_N"})
         if (const auto v = r.steady.metrics.get(k)) mt.set("steady_" + std::string(k), *v);
     const double steady_rhs = r.steady.metrics.get("rhs_evaluations").value_or(0.0) +
-                              (V_end != p.V0 ? r.target.metrics.get("rhs_evaluations").value_or(0.0) : 0.0);
+                              (wind.final_speed() != p.V0 ? r.target.metrics.get("rhs_evaluations").value_or(0.0) : 0.0);
     mt.set("rhs_evaluations", steady_rhs + static_cast<double>(sys.rhs_evaluations));
+}
+
+}  // namespace
+
+TransientResult run_transient(const Params& p, const WindHistory& wind, double min_duration, std::vector<TraceRow>* trace,
+                              std::vector<double>* trace_V0, const OrbitSeed* warm, OrbitSeed* out) {
+    TransientResult r;
+    OrbitSeed seed;
+    r.steady = simulate(p, Method::orbit, nullptr, warm, &seed);
+    if (out) *out = seed;
+    if (!is_success(r.steady.status)) {
+        r.status = r.steady.status;
+        r.message = "no steady orbit to start from: " + r.steady.message;
+        return r;
+    }
+    OrbitSeed target = seed;
+    r.target = r.steady;
+    const double V_end = wind.final_speed();
+    if (V_end != p.V0) {
+        Params q = p;
+        if (!(V_end > 0.0)) {
+            r.status = Status::no_oscillation;
+            r.message = "the wind settles at V0 = " + num(V_end) + " m/s: there is no orbit to regain";
+            return r;
+        }
+        q.V0 = V_end;
+        r.target = simulate(q, Method::orbit, nullptr, &seed, &target);
+        if (!is_success(r.target.status)) {
+            r.status = r.target.status;
+            r.message = "no orbit at the wind's final V0 = " + num(V_end) + " m/s to regain: " + r.target.message;
+            return r;
+        }
+    }
+
+    if (p.tether_EA > 0.0) ride<detail::GustyElasticSystem>(p, wind, min_duration, trace, trace_V0, seed, target, r);
+    else ride<GustySystem>(p, wind, min_duration, trace, trace_V0, seed, target, r);
     return r;
 }
 
