@@ -5,7 +5,9 @@
 #include "kite/model.hpp"
 #include "kite/params.hpp"
 #include "kite/polar.hpp"
+#include "kite/shard.hpp"
 #include "kite/simulate.hpp"
+#include "kite/sweep.hpp"
 
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
@@ -346,3 +348,133 @@ TEST_CASE("kite simulate and kite sweep take a polar, and bad polar input exits 
     CHECK_THAT(pr.out, Catch::Contains("[polar table]\n  polar ") && Catch::Contains("a path relative to the file"));
 }
 
+
+// A polar axis: {"parameter": "polar", "values": [FILE or null, ...]} in a sweep study.
+namespace {
+
+kite::Study polar_study(const fs::path& dir, const std::string& axes) {
+    const fs::path path = dir / "study.json";
+    std::ofstream(path) << R"({"name": "pa", "base": {"alpha_asc": 16}, "axes": )" << axes << "}";
+    return kite::load_study(path.string());
+}
+
+// The stalled polar copied to DIR/tables/stall.csv, and the paper's laws as DIR/tables/lin.csv.
+fs::path polar_axis_dir(const std::string& name) {
+    const fs::path d = scratch(name);
+    fs::create_directories(d / "tables");
+    fs::copy_file(kStallPolar, d / "tables" / "stall.csv");
+    Params p;
+    kite::finalize(p);
+    std::ofstream(d / "tables" / "lin.csv") << paper_law_table(p, -60.0, 60.0, 0.5);
+    return d;
+}
+
+std::string grid_text(const kite::Study& s, const std::vector<Params>& pts, const kite::SweepRun& run) {
+    return without_seconds(kite::grid_json(s, pts, run).dump(2));
+}
+
+}  // namespace
+
+TEST_CASE("A polar axis reads each file relative to the study and gives each point its table", "[polar][sweep]") {
+    const fs::path d = polar_axis_dir("polar_axis");
+    const auto s = polar_study(d, R"([{"parameter": "polar", "values": ["tables/stall.csv", null, "tables/lin.csv"]},
+                                      {"parameter": "WLOAD", "values": [40, 60, 80, 100]}])");
+    const auto pts = kite::expand(s);
+    REQUIRE(pts.size() == 12);
+    const auto* axis = s.polar_axis();
+    REQUIRE(axis != nullptr);
+    CHECK(axis->name() == "polar");
+    CHECK(axis->labels == std::vector<nlohmann::ordered_json>{"tables/stall.csv", nullptr, "tables/lin.csv"});
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+        INFO("point " << i);
+        CHECK(pts[i].polar == axis->polars[i / 4]);
+        CHECK(kite::get_user(pts[i], *kite::find_param("WLOAD")) == 40.0 + 20.0 * static_cast<double>(i % 4));
+        CHECK(s.polar_label(i) == axis->labels[i / 4]);
+        CHECK(kite::get_user(pts[i], *kite::find_param("alpha_asc")) == 16.0);
+    }
+    REQUIRE(pts[0].polar != nullptr);
+    CHECK(pts[4].polar == nullptr);  // null: the built-in laws
+    CHECK(fs::equivalent(pts[0].polar->source(), d / "tables" / "stall.csv"));
+    CHECK(pts[8].polar->rows() == 241);
+    // The CSV's columns hold the polar axis in its place; varying() the registry's only.
+    CHECK(s.columns() == std::vector<const kite::ParamInfo*>{nullptr, kite::find_param("WLOAD")});
+    CHECK(s.varying() == std::vector<const kite::ParamInfo*>{kite::find_param("WLOAD")});
+    // Chains run along WLOAD, inside one polar's row, never across files.
+    CHECK(s.chain_length() == 4);
+    CHECK(kite::Chains::of(s).axis == &Params::WLOAD);
+    for (const auto& c : kite::chain_ranges(s)) CHECK(c.begin / 4 == (c.end - 1) / 4);
+    // Innermost, or zipped innermost, the polar axis is not a line to warm-start along.
+    const auto inner = polar_study(d, R"([{"parameter": "WLOAD", "values": [40, 60]},
+                                          {"parameter": "polar", "values": [null, "tables/stall.csv"]}])");
+    CHECK(inner.chain_length() == 1);
+    CHECK(inner.row_length() == 2);
+    const auto zip = polar_study(d, R"([{"zip": [{"parameter": "alpha_asc", "values": [14, 16]},
+                                                 {"parameter": "polar", "values": ["tables/lin.csv", "tables/stall.csv"]}]}])");
+    CHECK(zip.chain_length() == 1);
+    CHECK(kite::expand(zip)[1].polar->rows() == kite::expand(s)[0].polar->rows());
+    // An invalid point names its polar file as the study writes it.
+    const auto bad = polar_study(d, R"([{"parameter": "polar", "values": [null, "tables/stall.csv"]},
+                                        {"parameter": "theta_asc", "values": [30]}])");
+    CHECK_THROWS_WITH(kite::expand(bad), Catch::Contains(R"(point 0 (polar = null, theta_asc = 30))"));
+}
+
+TEST_CASE("A polar axis's faults, and polar where a number belongs, are input errors naming the place", "[polar][sweep]") {
+    const fs::path d = polar_axis_dir("polar_axis_errors");
+    std::ofstream(d / "tables" / "bad.csv") << "alpha_deg,CL,CD\n0,0.1,0.1\n0,0.2,0.1\n";
+    const std::string study = (d / "study.json").string();
+    struct Case {
+        const char* axes;
+        std::vector<std::string> says;
+    };
+    const Case cases[] = {
+        {R"([{"parameter": "polar", "values": [null, "tables/bad.csv"]}])",
+         {study + ": axes[0].values[1]: polar: " + (d / "tables" / "bad.csv").string() +
+          ": line 3: alpha_deg = 0 does not strictly increase"}},
+        {R"([{"parameter": "WLOAD", "values": [50]}, {"parameter": "polar", "values": ["tables/none.csv"]}])",
+         {study + ": axes[1].values[0]: polar: ", "none.csv: cannot open the polar file"}},
+        {R"([{"parameter": "polar", "range": {"from": 1, "to": 2, "count": 2}}])",
+         {study + ": axes[0].range: polar takes polar files, not numbers, so it has no range"}},
+        {R"([{"parameter": "polar", "values": [null, 3]}])",
+         {"axes[0].values[1]: expected a polar file's path (a string) or null", "got number 3"}},
+        {R"([{"parameter": "polar", "values": []}])", {"axes[0].values: the axis is empty"}},
+        {R"([{"parameter": "polar"}])", {"axes[0].values: missing"}},
+        {R"([{"parameter": "polar", "values": "tables/stall.csv"}])", {"axes[0].values: expected a list of polar files"}},
+        {R"([{"parameter": "polar", "values": ["tables/stall.csv", null, "tables/stall.csv"]}])",
+         {"axes[0].values[2]: \"tables/stall.csv\" is values[0] already"}},
+        {R"([{"parameter": "polar", "values": [null]}, {"parameter": "polar", "values": ["tables/stall.csv"]}])",
+         {"axes[1].parameter: parameter polar is already varied"}},
+        {R"([{"zip": [{"parameter": "polar", "values": [null, "tables/stall.csv"]}, {"parameter": "V0", "values": [6]}]}])",
+         {"axes[0].zip[1]", "same length"}},
+        {R"([{"sample": {"design": "sobol", "points": 4, "parameters": [{"parameter": "polar", "from": 0, "to": 1}]}}])",
+         {"axes[0].sample.parameters[0].parameter: polar takes polar files, not numbers, so it cannot be sampled"}},
+    };
+    for (const auto& c : cases) {
+        INFO(c.axes);
+        const std::string e = error_of([&] { polar_study(d, c.axes); });
+        REQUIRE_FALSE(e.empty());
+        for (const auto& s : c.says) CHECK_THAT(e, Catch::Contains(s));
+    }
+    // A link cannot move a file either.
+    std::ofstream(d / "link.json") << R"({"name": "l", "axes": [{"parameter": "AK", "values": [20]}],
+                                          "links": [{"parameter": "polar", "proportional_to": "AK"}]})";
+    CHECK_THAT(error_of([&] { kite::load_study((d / "link.json").string()); }),
+               Catch::Contains("links[0].parameter: polar takes polar files, not numbers, so it cannot be varied here"));
+    // Nor can an optimiser, as a variable: exit status 2, one line, nothing written.
+    std::ofstream(d / "opt.json") << R"({"variables": [{"name": "polar", "lower": 0, "upper": 1, "start": 0}],)"
+                                     R"( "objective": "cp", "local": {"algorithm": "LN_BOBYQA", "max_evaluations": 4}})";
+    const Run o = run_kite("optimize opt.json --output o.json --quiet", d);
+    CHECK(o.status == 2);
+    CHECK_THAT(o.err, Catch::Contains("opt.json: variables[0].name: polar takes polar files, not numbers"));
+    CHECK(lines(o.err) == 1);
+    CHECK_FALSE(fs::exists(d / "o.json"));
+    // kite sweep: a bad file exits 2 before any point runs, naming the file, the axis and the index.
+    std::ofstream(d / "bad_sweep.json") << R"({"name": "b", "axes": [{"parameter": "WLOAD", "values": [50, 60]},
+                                               {"parameter": "polar", "values": [null, "tables/stall.csv", "tables/bad.csv"]}]})";
+    const Run r = run_kite("sweep bad_sweep.json --output b.json", d);
+    CHECK(r.status == 2);
+    CHECK_THAT(r.err, Catch::Contains("bad_sweep.json: axes[1].values[2]: polar: ") &&
+                          Catch::Contains("bad.csv: line 3: alpha_deg = 0 does not strictly increase"));
+    CHECK(lines(r.err) == 1);
+    CHECK_FALSE(fs::exists(d / "b.json"));
+    CHECK_FALSE(fs::exists(d / "b.json.checkpoint"));
+}

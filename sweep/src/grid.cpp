@@ -34,7 +34,7 @@ std::vector<std::string> metric_columns(const std::vector<GridPoint>& points, co
 
 void csv_header(std::ostream& out, const std::vector<const ParamInfo*>& varying, const std::vector<std::string>& cols) {
     out << "index";
-    for (const auto* p : varying) out << ',' << p->name;
+    for (const auto* p : varying) out << ',' << (p ? p->name : kPolarKey);
     out << ",status";
     for (const auto& m : cols) out << ',' << m;
     out << ",message\n";
@@ -44,7 +44,13 @@ void csv_row(std::ostream& out, const std::vector<const ParamInfo*>& varying, co
              const GridPoint& g) {
     const Json& r = g.result;
     out << g.index;
-    for (const auto* p : varying) out << ',' << value_json(*p, get_user(g.params, *p)).dump();
+    for (const auto* p : varying) {
+        out << ',';
+        if (p)
+            out << value_json(*p, get_user(g.params, *p)).dump();
+        else if (g.polar && g.polar->is_string())
+            out << csv_quote(g.polar->get<std::string>());
+    }
     out << ',' << r.at("status").get<std::string>();
     const Json& m = r.at("metrics");
     for (const auto& name : cols) {
@@ -79,6 +85,7 @@ Json grid_json(const Json& study, const std::vector<GridPoint>& points, std::siz
     for (const auto& pt : points) {
         Json p;
         p["parameters"] = to_json(pt.params);
+        if (pt.polar) p["polar"] = *pt.polar;
         for (const auto& [k, v] : pt.result.items()) p[k] = v;
         (is_success_name(pt.result.at("status").get<std::string>()) ? ok : failed) += 1;
         list.push_back(std::move(p));

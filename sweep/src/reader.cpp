@@ -112,6 +112,9 @@ std::string choice(const Json& j, const Where& w, const std::vector<std::string>
 const ParamInfo& parameter(const Json& j, const Where& w) {
     const std::string name = text(j, w, "a parameter name, as 'kite params' lists them");
     const ParamInfo* info = find_param(name);
+    if (!info && name == kPolarKey)
+        w.fail("polar takes polar files, not numbers, so it cannot be varied here; a sweep study varies it with "
+               "an axis {\"parameter\": \"polar\", \"values\": [FILE, ...]} (docs/formats.md, Sweep studies)");
     if (!info) w.fail(unknown_name_message("parameter", name, close_matches(name), "'kite params' lists them all"));
     return *info;
 }

@@ -41,7 +41,7 @@ Json shard_json(const Study& s, const std::vector<Params>& points, const SweepRu
     std::vector<GridPoint> mine;
     for (const auto& c : shard_chains(s, shard))
         for (std::size_t i = c.begin; i < c.end; ++i)
-            if (!run.results[i].is_null()) mine.push_back({i, points[i], run.results[i]});
+            if (!run.results[i].is_null()) mine.push_back(grid_point(s, i, points[i], run.results[i]));
     std::sort(mine.begin(), mine.end(), [](const GridPoint& a, const GridPoint& b) { return a.index < b.index; });
     const Json grid = grid_json(s.json, mine, mine.size(), run.seconds);
     Json out;

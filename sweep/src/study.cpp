@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <sstream>
 
 namespace kite {
@@ -53,10 +54,44 @@ std::vector<double> range_values(const Json& r, const Where& wr, const ParamInfo
     return out;
 }
 
+// {"parameter": "polar", "values": [FILE or null, ...]}: each file read and checked now,
+// relative to the study file's directory.
+Axis polar_axis(const Json& j, const Where& w) {
+    if (j.contains("range"))
+        w.at("range").fail("polar takes polar files, not numbers, so it has no range; give \"values\": "
+                           "[FILE, ...] (null: the built-in laws, Eqs. 5-6)");
+    const Where wv = w.at("values");
+    const Json& vals = reader::require(j, w, "values", "a list of polar files (paths, or null for Eqs. 5-6)");
+    if (!vals.is_array())
+        wv.fail("expected a list of polar files (paths, or null for Eqs. 5-6), got " + std::string(vals.type_name()));
+    if (vals.empty()) wv.fail("the axis is empty; give at least one polar file (or null for Eqs. 5-6)");
+    const std::string dir = std::filesystem::path(w.source()).parent_path().string();
+    Axis a;
+    for (std::size_t i = 0; i < vals.size(); ++i) {
+        const Json& v = vals[i];
+        if (!v.is_string() && !v.is_null())
+            wv.at(i).fail("expected a polar file's path (a string) or null (the built-in laws, Eqs. 5-6), got " +
+                          std::string(v.type_name()) + " " + reader::shown(v));
+        for (std::size_t k = 0; k < i; ++k)
+            if (vals[k] == v)
+                wv.at(i).fail(reader::shown(v) + " is values[" + std::to_string(k) + "] already; list each polar once");
+        Params scratch;
+        if (v.is_string()) {
+            if (v.get<std::string>().empty()) wv.at(i).fail("expected a polar file's path, got an empty string");
+            set_polar(scratch, v.get<std::string>(), wv.at(i).text(), dir);
+        }
+        a.values.push_back(static_cast<double>(i));
+        a.labels.push_back(v);
+        a.polars.push_back(scratch.polar);
+    }
+    return a;
+}
+
 Axis parse_axis(const Json& j, const Where& w) {
     reader::object(j, w, "an axis {\"parameter\": NAME, \"values\": [...]} or "
                          "{\"parameter\": NAME, \"range\": {\"from\", \"to\", \"count\"}}");
     reader::only_keys(j, w, {"parameter", "values", "range"});
+    if (const auto it = j.find("parameter"); it != j.end() && *it == kPolarKey) return polar_axis(j, w);
     Axis a;
     a.param = &reader::parameter(reader::require(j, w, "parameter", "a parameter name"), w.at("parameter"));
     const bool has_values = j.contains("values"), has_range = j.contains("range");
@@ -69,20 +104,25 @@ Axis parse_axis(const Json& j, const Where& w) {
 // Axis and link parameters, each varied once only.
 class Claims {
 public:
-    void claim(const ParamInfo* p, const Where& w) {
-        if (std::find(seen_.begin(), seen_.end(), p) != seen_.end())
-            w.fail("parameter " + std::string(p->name) + " is already varied by another axis or link");
-        seen_.push_back(p);
-    }
+    void claim(const Axis& a, const Where& w) { claim(a.name(), w); }
+    void claim(const ParamInfo* p, const Where& w) { claim(p->name, w); }
 
 private:
-    std::vector<const ParamInfo*> seen_;
+    void claim(std::string_view name, const Where& w) {
+        if (std::find(seen_.begin(), seen_.end(), name) != seen_.end())
+            w.fail("parameter " + std::string(name) + " is already varied by another axis or link");
+        seen_.push_back(name);
+    }
+    std::vector<std::string_view> seen_;
 };
 
 // {"parameter": NAME, "from": a, "to": b}: a sampled parameter's range.
 Axis sample_parameter(const Json& j, const Where& w) {
     reader::object(j, w, "{\"parameter\": NAME, \"from\": number, \"to\": number}");
     reader::only_keys(j, w, {"parameter", "from", "to"});
+    if (const auto it = j.find("parameter"); it != j.end() && *it == kPolarKey)
+        w.at("parameter").fail("polar takes polar files, not numbers, so it cannot be sampled; give it an axis of "
+                               "its own, {\"parameter\": \"polar\", \"values\": [FILE, ...]}, beside the sample");
     Axis a;
     a.param = &reader::parameter(reader::require(j, w, "parameter", "a parameter name"), w.at("parameter"));
     if (a.param->kind == Kind::integer)
@@ -135,7 +175,7 @@ AxisGroup sample_group(const Json& j, const Where& w, Claims& claims) {
                              " values (points x parameters)");
     for (std::size_t k = 0; k < d; ++k) {
         g.axes.push_back(sample_parameter(params[k], wp.at(k)));
-        claims.claim(g.axes.back().param, wp.at(k).at("parameter"));
+        claims.claim(g.axes.back(), wp.at(k).at("parameter"));
     }
     const UnitPoints u = design_points(*g.design, g.sample_points, d, scramble, seed);
     for (std::size_t k = 0; k < d; ++k) {
@@ -153,7 +193,7 @@ AxisGroup parse_group(const Json& j, const Where& w, Claims& claims) {
     if (j.is_object() && j.contains("sample")) return sample_group(j, w, claims);
     if (!(j.is_object() && j.contains("zip"))) {
         g.axes.push_back(parse_axis(j, w));
-        claims.claim(g.axes.back().param, w.at("parameter"));
+        claims.claim(g.axes.back(), w.at("parameter"));
         return g;
     }
     reader::only_keys(j, w, {"zip"});
@@ -162,7 +202,7 @@ AxisGroup parse_group(const Json& j, const Where& w, Claims& claims) {
     if (!zip.is_array() || zip.empty()) wz.fail("expected a non-empty list of axes that advance together");
     for (std::size_t k = 0; k < zip.size(); ++k) {
         g.axes.push_back(parse_axis(zip[k], wz.at(k)));
-        claims.claim(g.axes.back().param, wz.at(k).at("parameter"));
+        claims.claim(g.axes.back(), wz.at(k).at("parameter"));
         if (g.axes.back().values.size() != g.axes.front().values.size())
             wz.at(k).fail("zipped axes must have the same length: " + std::to_string(g.axes.back().values.size()) +
                           " values here, " + std::to_string(g.axes.front().values.size()) + " in zip[0]");
@@ -275,15 +315,50 @@ std::size_t Study::chain_length() const {
     if (!warm_start || method == Method::paper || groups.empty()) return 1;
     // Consecutive points of a sampled axis are far apart: a warm start would not help.
     if (groups.back().design) return 1;
+    // Neither are the orbits of different polars: an axis of files is not a line to
+    // extrapolate along.
+    for (const auto& a : groups.back().axes)
+        if (a.is_polar()) return 1;
     return std::min(kWarmChain, groups.back().size());
 }
 
 std::vector<const ParamInfo*> Study::varying() const {
     std::vector<const ParamInfo*> out;
+    for (const auto* p : columns())
+        if (p) out.push_back(p);
+    return out;
+}
+
+std::vector<const ParamInfo*> Study::columns() const {
+    std::vector<const ParamInfo*> out;
     for (const auto& g : groups)
         for (const auto& a : g.axes) out.push_back(a.param);
     for (const auto& l : links) out.push_back(l.param);
     return out;
+}
+
+const Axis* Study::polar_axis() const {
+    for (const auto& g : groups)
+        for (const auto& a : g.axes)
+            if (a.is_polar()) return &a;
+    return nullptr;
+}
+
+std::vector<std::size_t> Study::position(std::size_t i) const {
+    std::vector<std::size_t> idx(groups.size(), 0);
+    for (std::size_t g = groups.size(); g-- > 0;) {
+        idx[g] = i % groups[g].size();
+        i /= groups[g].size();
+    }
+    return idx;
+}
+
+Json Study::polar_label(std::size_t i) const {
+    const auto idx = position(i);
+    for (std::size_t g = 0; g < groups.size(); ++g)
+        for (const auto& a : groups[g].axes)
+            if (a.is_polar()) return a.labels[idx[g]];
+    return Json();
 }
 
 Study parse_study(const Json& j, const std::string& source) {
@@ -320,9 +395,15 @@ std::vector<Params> expand(const Study& s) {
         std::string at;
         for (std::size_t g = 0; g < s.groups.size(); ++g)
             for (const auto& a : s.groups[g].axes) {
+                at += (at.empty() ? "" : ", ") + std::string(a.name()) + " = ";
+                if (a.is_polar()) {
+                    p.polar = a.polars[idx[g]];
+                    at += a.labels[idx[g]].dump();
+                    continue;
+                }
                 const double v = a.values[idx[g]];
                 set_user(p, *a.param, v, s.source);
-                at += (at.empty() ? "" : ", ") + std::string(a.param->name) + " = " + num(v);
+                at += num(v);
             }
         const std::string where = s.source + ": point " + std::to_string(k) + " (" + at + ")";
         for (const auto& l : s.links)

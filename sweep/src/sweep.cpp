@@ -424,21 +424,27 @@ SweepRun run_sweep(const Study& s, const std::vector<Params>& points, const Swee
 
 namespace {
 
-std::vector<GridPoint> grid_points(const std::vector<Params>& points, const SweepRun& run) {
+std::vector<GridPoint> grid_points(const Study& s, const std::vector<Params>& points, const SweepRun& run) {
     std::vector<GridPoint> out;
     for (std::size_t i = 0; i < points.size(); ++i)
-        if (!run.results[i].is_null()) out.push_back({i, points[i], run.results[i]});
+        if (!run.results[i].is_null()) out.push_back(grid_point(s, i, points[i], run.results[i]));
     return out;
 }
 
 }  // namespace
 
+GridPoint grid_point(const Study& s, std::size_t i, const Params& p, const Json& result) {
+    GridPoint g(i, p, result);
+    if (s.polar_axis()) g.polar = s.polar_label(i);
+    return g;
+}
+
 Json grid_json(const Study& s, const std::vector<Params>& points, const SweepRun& run) {
-    return grid_json(s.json, grid_points(points, run), points.size(), run.seconds);
+    return grid_json(s.json, grid_points(s, points, run), points.size(), run.seconds);
 }
 
 std::string grid_csv(const Study& s, const std::vector<Params>& points, const SweepRun& run) {
-    return grid_csv(s.varying(), grid_points(points, run));
+    return grid_csv(s.columns(), grid_points(s, points, run));
 }
 
 std::string checkpoint_path(const std::string& output) { return output + ".checkpoint"; }

@@ -62,7 +62,8 @@ std::string text(const Json& j, const Where& w, std::string_view expected = "a s
 // A string among `allowed`; `kind` names it in the message ("objective", "algorithm").
 std::string choice(const Json& j, const Where& w, const std::vector<std::string>& allowed, std::string_view kind);
 
-// A registry parameter by name.
+// A registry parameter by name ("polar", a file and not a number, is refused with a message
+// of its own).
 const ParamInfo& parameter(const Json& j, const Where& w);
 // A value of `info` in interface units, checked against the registry's range.
 double parameter_value(const Json& j, const Where& w, const ParamInfo& info);

@@ -16,6 +16,12 @@
 // consecutive points along the innermost axis, each started from the orbit of the one
 // before it (see sweep.hpp).
 //
+// The polar file is an axis too: {"parameter": "polar", "values": ["a.csv", null, ...]},
+// each value a polar file's path relative to the study file, or null for Eqs. 5-6. Every
+// file is read when the study is. It takes listed values only (no range, no sample, no
+// link), and an innermost axis holding it is never warm-started (its points are not
+// neighbours along a line).
+//
 // A sampled axis draws its points instead of listing them (design.hpp):
 //   {"sample": {"design": "latin_hypercube" | "sobol" | "saltelli", "points": N,
 //               "seed": S, "scramble": true,
@@ -29,23 +35,34 @@
 
 #include "kite/design.hpp"
 #include "kite/params.hpp"
+#include "kite/polar.hpp"
 #include "kite/simulate.hpp"
 
 #include <nlohmann/json.hpp>
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
 namespace kite {
 
-// One parameter varied over a list of values (in interface units).
+// One parameter varied over a list of values (in interface units), or the polar file
+// (kPolarKey; param null): then each value is an index into `labels` and `polars`.
 struct Axis {
     const ParamInfo* param = nullptr;
     std::vector<double> values;
+    // The polar axis: each value as the study writes it (a path, or null for Eqs. 5-6),
+    // and its table (null: none).
+    std::vector<nlohmann::ordered_json> labels;
+    std::vector<std::shared_ptr<const Polar>> polars;
+    bool is_polar() const { return param == nullptr; }
+    // The parameter's name, or "polar".
+    std::string_view name() const { return param ? param->name : kPolarKey; }
 };
 
 // Axes that advance together (a plain axis is a group of one).
@@ -93,12 +110,24 @@ struct Study {
 
     std::size_t size() const;  // number of points
     // Points per warm-start chain: kWarmChain or the innermost axis's length, whichever
-    // is smaller; 1 (every point on its own) without warm starts or with the paper method.
+    // is smaller; 1 (every point on its own) without warm starts, with the paper method,
+    // or when the innermost axis is sampled or holds the polar file.
     std::size_t chain_length() const;
     // Points per row of the innermost axis (chains never cross a row).
     std::size_t row_length() const { return groups.empty() ? 1 : groups.back().size(); }
-    // The parameters that vary between points: axis parameters, then link targets.
+    // The parameters that vary between points: axis parameters, then link targets (the
+    // registry's only: a polar axis is not among them).
     std::vector<const ParamInfo*> varying() const;
+    // The CSV's columns of varying parameters: varying() with a null entry where the polar
+    // axis is among the axes (grid_csv, grid.hpp).
+    std::vector<const ParamInfo*> columns() const;
+    // The polar axis, or nullptr when the study has none.
+    const Axis* polar_axis() const;
+    // The polar axis's value at point i, as the study writes it (a path or null); null
+    // without a polar axis.
+    nlohmann::ordered_json polar_label(std::size_t i) const;
+    // The index of point i's value along each group of axes (the odometer of expand()).
+    std::vector<std::size_t> position(std::size_t i) const;
 };
 
 // A linked parameter's value, factor x source, without binary noise: 2.2 x 25 gives 55,

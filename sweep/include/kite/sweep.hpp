@@ -48,7 +48,7 @@ struct Chains {
     double Params::*axis = nullptr;
     static Chains of(const Study& s) {
         Chains c{s.row_length(), s.chain_length(), {}};
-        if (c.chain > 1) c.axis = s.groups.back().axes.front().param->member;
+        if (c.chain > 1) c.axis = s.groups.back().axes.front().param->member;  // not polar: chain_length()
         return c;
     }
 };
@@ -114,10 +114,14 @@ struct SweepRun {
 // to another study or is damaged, or cannot be written.
 SweepRun run_sweep(const Study& s, const std::vector<Params>& points, const SweepOptions& o);
 
+// Point i of the study as a grid's point: with a polar axis, its label too.
+GridPoint grid_point(const Study& s, std::size_t i, const Params& p, const nlohmann::ordered_json& result);
+
 // The result grid of the points evaluated (grid.hpp): {"kite_version", "study", "points":
 // [{"parameters", "status", "message"?, "metrics"}], "summary"}.
 nlohmann::ordered_json grid_json(const Study& s, const std::vector<Params>& points, const SweepRun& run);
-// One row per point: index, each varying parameter, status, every metric, message.
+// One row per point: index, each varying parameter (the polar axis's among them, in its
+// place), status, every metric, message.
 std::string grid_csv(const Study& s, const std::vector<Params>& points, const SweepRun& run);
 
 // The checkpoint path for an output file: OUTPUT.checkpoint.
