@@ -478,3 +478,137 @@ TEST_CASE("A polar axis's faults, and polar where a number belongs, are input er
     CHECK_FALSE(fs::exists(d / "b.json"));
     CHECK_FALSE(fs::exists(d / "b.json.checkpoint"));
 }
+
+TEST_CASE("A sweep over a polar axis: grid and CSV name the files as written, on any threads, resumed and sharded",
+          "[polar][sweep]") {
+    const fs::path d = polar_axis_dir("polar_axis_sweep");
+    const auto s = polar_study(d, R"([{"parameter": "polar", "values": ["tables/stall.csv", null, "tables/lin.csv"]},
+                                      {"parameter": "WLOAD", "values": [40, 55, 70]}])");
+    const auto pts = kite::expand(s);
+    std::vector<int> warm(pts.size(), -1);
+    kite::SweepOptions one, two;
+    one.threads = 1;
+    two.threads = 2;
+    two.evaluator = [&](const Params& p, kite::Method m, const kite::OrbitSeed* w, kite::OrbitSeed* seed) {
+        const auto i = static_cast<std::size_t>(std::find_if(pts.begin(), pts.end(), [&](const Params& q) {
+                                                    return q.polar == p.polar && q.WLOAD == p.WLOAD;
+                                                }) - pts.begin());
+        warm.at(i) = w != nullptr;
+        return kite::simulate(p, m, nullptr, w, seed);
+    };
+    const auto a = kite::run_sweep(s, pts, one);
+    const auto b = kite::run_sweep(s, pts, two);
+    REQUIRE(b.complete);
+    CHECK(grid_text(s, pts, a) == grid_text(s, pts, b));
+    CHECK(kite::grid_csv(s, pts, a) == kite::grid_csv(s, pts, b));
+    // Each row of loads is one chain from rest; no point starts from another polar's orbit.
+    for (std::size_t i = 0; i < pts.size(); ++i) CHECK(warm[i] == (i % 3 != 0 ? 1 : 0));
+
+    const auto g = kite::grid_json(s, pts, b);
+    const std::string stall = fs::absolute(d / "tables" / "stall.csv").lexically_normal().string();
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+        INFO("point " << i);
+        const auto& p = g["points"][i];
+        REQUIRE(p["status"] == "converged");
+        CHECK(p["polar"] == s.polar_axis()->labels[i / 3]);
+        CHECK(std::next(p.begin()).key() == "polar");  // after "parameters"
+        CHECK(p["parameters"].contains("polar") == (i / 3 != 1));
+    }
+    CHECK(g["points"][0]["parameters"]["polar"] == stall);
+    // The table of Eqs. 5-6 gives the built-in laws' cp; the stalled polar another.
+    for (std::size_t k = 0; k < 3; ++k) {
+        const double builtin = g["points"][3 + k]["metrics"]["cp"].get<double>();
+        CHECK(std::abs(g["points"][6 + k]["metrics"]["cp"].get<double>() - builtin) <= 1e-4 * builtin);
+    }
+    CHECK(g["points"][2]["metrics"]["cp"] != g["points"][5]["metrics"]["cp"]);
+    const std::string csv = kite::grid_csv(s, pts, b);
+    CHECK(csv.rfind("index,polar,WLOAD,status,", 0) == 0);
+    CHECK_THAT(csv, Catch::Contains("\n0,\"tables/stall.csv\",40.0,converged,") &&
+                        Catch::Contains("\n3,,40.0,converged,") && Catch::Contains("\n8,\"tables/lin.csv\",70.0,converged,"));
+
+    // Stopped after 4 points and resumed: the uninterrupted grid.
+    kite::SweepOptions o;
+    o.threads = 2;
+    o.checkpoint = (d / "pa.checkpoint").string();
+    std::atomic<bool> stop{false};
+    o.cancel = &stop;
+    o.progress = [&](std::size_t done, std::size_t) { stop = done >= 4; };
+    const auto part = kite::run_sweep(s, pts, o);
+    REQUIRE_FALSE(part.complete);
+    o.cancel = nullptr;
+    o.progress = {};
+    o.resume = true;
+    const auto rest = kite::run_sweep(s, pts, o);
+    REQUIRE(rest.complete);
+    CHECK(rest.resumed > 0);
+    CHECK(grid_text(s, pts, rest) == grid_text(s, pts, a));
+    CHECK(kite::grid_csv(s, pts, rest) == kite::grid_csv(s, pts, a));
+
+    // Two shards, merged: the same grid; each shard file names its points' polars.
+    std::vector<std::string> files;
+    for (std::size_t k = 1; k <= 2; ++k) {
+        kite::SweepOptions so;
+        so.shard = {k, 2};
+        const auto run = kite::run_sweep(s, pts, so);
+        const auto file = kite::shard_json(s, pts, run, so.shard);
+        for (const auto& p : file["points"]) CHECK(p["polar"] == s.polar_label(p["index"].get<std::size_t>()));
+        files.push_back((d / ("shard" + std::to_string(k) + ".json")).string());
+        std::ofstream(files.back()) << file.dump(2);
+    }
+    const auto merged = kite::merge_shards(s, pts, files);
+    CHECK(grid_text(s, pts, merged) == grid_text(s, pts, a));
+    CHECK(kite::grid_csv(s, pts, merged) == kite::grid_csv(s, pts, a));
+
+    // Without a polar axis a grid's points have no "polar" (the base's file is in the parameters).
+    const auto plain = polar_study(d, R"([{"parameter": "WLOAD", "values": [40]}])");
+    const auto pp = kite::expand(plain);
+    const auto pg = kite::grid_json(plain, pp, kite::run_sweep(plain, pp, {}));
+    CHECK_FALSE(pg["points"][0].contains("polar"));
+    CHECK(kite::grid_csv(plain, pp, kite::run_sweep(plain, pp, {})).rfind("index,WLOAD,status,", 0) == 0);
+}
+
+TEST_CASE("cp_load_compare.json is cp_load_linear.json and cp_load_stall.json in one sweep", "[polar][sweep]") {
+    const std::string dir = std::string(KITE_SOURCE_DIR) + "/studies/polar/";
+    const auto both = kite::load_study(dir + "cp_load_compare.json");
+    const kite::Study one[2] = {kite::load_study(dir + "cp_load_linear.json"), kite::load_study(dir + "cp_load_stall.json")};
+    const auto pb = kite::expand(both);
+    const std::vector<Params> po[2] = {kite::expand(one[0]), kite::expand(one[1])};
+    const std::size_t n = po[0].size();
+    REQUIRE(po[1].size() == n);
+    REQUIRE(pb.size() == 2 * n);
+    CHECK(both.method == one[0].method);
+    CHECK(both.polar_label(0) == nullptr);
+    CHECK(both.polar_label(n) == "stall_example.csv");
+    // The same points (every parameter, the polar's absolute path among them) in the same
+    // warm-start chains, one row per polar.
+    for (std::size_t i = 0; i < 2 * n; ++i)
+        CHECK(kite::to_json(pb[i]) == kite::to_json(po[i / n][i % n]));
+    std::vector<kite::ChainRange> chains = kite::chain_ranges(one[0]);
+    for (const auto& c : kite::chain_ranges(one[1])) chains.push_back({c.begin + n, c.end + n});
+    const auto cb = kite::chain_ranges(both);
+    REQUIRE(cb.size() == chains.size());
+    for (std::size_t k = 0; k < cb.size(); ++k) CHECK((cb[k].begin == chains[k].begin && cb[k].end == chains[k].end));
+
+    // The loads up to 85 N (two chains of each row, every load the stalled polar lifts at
+    // all): the same status and metrics, cp among them, point for point.
+    const std::size_t upto = 2 * kite::kWarmChain;
+    std::vector<nlohmann::ordered_json> rb(2 * n), ro[2] = {std::vector<nlohmann::ordered_json>(n),
+                                                            std::vector<nlohmann::ordered_json>(n)};
+    kite::evaluate_all(
+        pb, both.method, 2, [&](std::size_t i, const kite::BatchItem& r) { rb[i] = kite::result_json(r); },
+        [&](std::size_t i) { return i % n >= upto; }, nullptr, kite::Chains::of(both));
+    for (int k = 0; k < 2; ++k)
+        kite::evaluate_all(
+            po[k], one[k].method, 2, [&](std::size_t i, const kite::BatchItem& r) { ro[k][i] = kite::result_json(r); },
+            [&](std::size_t i) { return i >= upto; }, nullptr, kite::Chains::of(one[k]));
+    std::size_t converged = 0;
+    for (std::size_t i = 0; i < 2 * n; ++i) {
+        if (i % n >= upto) continue;
+        INFO("point " << i << ", WLOAD = " << pb[i].WLOAD << " N");
+        REQUIRE(!rb[i].is_null());
+        CHECK(rb[i] == ro[i / n][i % n]);
+        converged += rb[i]["status"] == "converged";
+    }
+    CHECK(converged >= 2 * upto - 2);
+    CHECK(rb[5]["metrics"]["cp"] != rb[n + 5]["metrics"]["cp"]);  // the polar matters
+}
