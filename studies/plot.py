@@ -68,11 +68,14 @@ def families(grid):
     key = grid["study"]["axes"][0]["parameter"]
     out = {}
     for p in good_points(grid):
-        out.setdefault(p["parameters"][key], []).append(p)
+        # A polar axis's value is the file as the study writes it (null: Eqs. 5-6).
+        out.setdefault(p["polar"] if key == "polar" else p["parameters"][key], []).append(p)
     return key, out
 
 
 def family_label(key, value):
+    if key == "polar":
+        return "polar " + os.path.basename(value) if value is not None else "Eqs. 5-6 (no polar)"
     sym, unit = LABELS.get(key, (key, ""))
     return "$%s$ = %g %s" % (sym, value, unit)
 

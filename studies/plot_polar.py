@@ -1,20 +1,22 @@
 #!/usr/bin/env python3
 """Draw a polar file beside the paper's linear laws, and cp against load by both models.
 
-Usage:  plot_polar.py POLAR.csv LINEAR_GRID.json POLAR_GRID.json [OUTPUT.png]
+Usage:  plot_polar.py POLAR.csv COMPARE_GRID.json [OUTPUT.png]
+        plot_polar.py POLAR.csv LINEAR_GRID.json POLAR_GRID.json [OUTPUT.png]
 
 Left: CL and CD against the effective angle of attack, the polar's rows and the paper's
 Eqs. 5-6 at the baseline (a0 = 2 pi, AR = 4, e0 = 0.9, alpha_L0 = -4 deg, CD0 = 0.1).
-Right: cp against WLOAD from two result grids of the same load sweep (kite sweep), one
-with the linear laws and one with the polar, with each point's range of alpha_eff over
-its cycle (the metrics alpha_eff_min_deg and alpha_eff_max_deg) below. OUTPUT defaults
-to docs/polar_stall.png. Needs Python 3 with matplotlib (Debian: python3-matplotlib, for
-/usr/bin/python3). docs/model.md, "A polar table in place of Eqs. 5-6", shows the figure:
+Right: cp against WLOAD with the linear laws and with the polar, with each point's range
+of alpha_eff over its cycle (the metrics alpha_eff_min_deg and alpha_eff_max_deg) below.
+The load sweeps come from one result grid with a polar axis (kite sweep of
+studies/polar/cp_load_compare.json: its points with "polar": null are the linear laws',
+those whose parameters.polar is POLAR.csv the polar's), or from two grids, one per model.
+OUTPUT defaults to docs/polar_stall.png. Needs Python 3 with matplotlib (Debian:
+python3-matplotlib, for /usr/bin/python3). docs/model.md, "A polar table in place of
+Eqs. 5-6", shows the figure:
 
-    kite sweep studies/polar/cp_load_linear.json --output results/cp_load_linear.json
-    kite sweep studies/polar/cp_load_stall.json --output results/cp_load_stall.json
-    /usr/bin/python3 studies/plot_polar.py studies/polar/stall_example.csv \\
-        results/cp_load_linear.json results/cp_load_stall.json
+    kite sweep studies/polar/cp_load_compare.json --output results/cp_load_compare.json
+    /usr/bin/python3 studies/plot_polar.py studies/polar/stall_example.csv results/cp_load_compare.json
 """
 
 import csv
@@ -41,23 +43,51 @@ def read_polar(path):
     return ([float(r["alpha_deg"]) for r in rows], [float(r["CL"]) for r in rows], [float(r["CD"]) for r in rows])
 
 
-def read_grid(path):
+def load(path):
     with open(path) as f:
-        grid = json.load(f)
+        return json.load(f)
+
+
+def rows_of(points):
     out = []
-    for p in grid["points"]:
+    for p in points:
         m = p["metrics"]
         if p["status"] in ("converged", "completed") and "cp" in m:
             out.append((p["parameters"]["WLOAD"], m["cp"], m.get("alpha_eff_min_deg"), m.get("alpha_eff_max_deg")))
     return out
 
 
+def has_polar_axis(grid):
+    return any(a.get("parameter") == "polar" for a in grid["study"]["axes"])
+
+
+def split_grid(grid, polar_path):
+    """The linear laws' rows (polar null) and the polar's (its file is polar_path)."""
+    target = os.path.realpath(polar_path)
+    linear = [p for p in grid["points"] if p["polar"] is None]
+    polar = [p for p in grid["points"]
+             if p["polar"] is not None and os.path.realpath(p["parameters"]["polar"]) == target]
+    if not linear or not polar:
+        sys.exit("plot_polar.py: the grid's polar axis needs null and " + polar_path + " among its values")
+    return rows_of(linear), rows_of(polar)
+
+
 def main(argv):
-    if len(argv) not in (4, 5):
+    if len(argv) not in (3, 4, 5):
         sys.exit(__doc__)
     alpha, cl, cd = read_polar(argv[1])
-    linear, polar = read_grid(argv[2]), read_grid(argv[3])
-    output = argv[4] if len(argv) == 5 else os.path.join(os.path.dirname(__file__), "..", "docs", "polar_stall.png")
+    first = load(argv[2])
+    if has_polar_axis(first):
+        if len(argv) == 5:
+            sys.exit(__doc__)
+        linear, polar = split_grid(first, argv[1])
+        rest = argv[3:]
+    else:
+        if len(argv) < 4:
+            sys.exit(__doc__)
+        linear, polar = rows_of(first["points"]), rows_of(load(argv[3])["points"])
+        rest = argv[4:]
+    output = rest[0] if rest else os.path.join(os.path.dirname(__file__), "..", "docs", "polar_stall.png")
 
     slope = 2 * math.pi / (1 + 2 * math.pi / (math.pi * 4.0))
     lo, hi = -25.0, 35.0

@@ -118,7 +118,7 @@ SweepRun run_sweep(const Study& s, const std::vector<Params>& points, const Swee
 GridPoint grid_point(const Study& s, std::size_t i, const Params& p, const nlohmann::ordered_json& result);
 
 // The result grid of the points evaluated (grid.hpp): {"kite_version", "study", "points":
-// [{"parameters", "status", "message"?, "metrics"}], "summary"}.
+// [{"parameters", "polar"? (a polar axis's file), "status", "message"?, "metrics"}], "summary"}.
 nlohmann::ordered_json grid_json(const Study& s, const std::vector<Params>& points, const SweepRun& run);
 // One row per point: index, each varying parameter (the polar axis's among them, in its
 // place), status, every metric, message.
