@@ -6,10 +6,12 @@
 #     without it;
 #  3. a rank that dies (SIGKILL) ends the run with a non-zero status and a message naming
 #     the rank, the checkpoint holds whole lines, and resuming gives the same grid.
+#  4. a study with a polar axis (files read on every rank) gives the single-process grid.
 # Usage: test_mpi.sh KITE MPIEXEC
 set -euo pipefail
 kite=$1
 mpiexec=$2
+src=$(cd "$(dirname "$0")/.." && pwd)
 dir=$(mktemp -d "${TMPDIR:-/tmp}/kite_test_mpi.XXXXXX")
 trap 'rm -rf "$dir"' EXIT
 cd "$dir"
@@ -89,3 +91,16 @@ grep -q "rank 1" dead.err || { cat dead.err; fail "the message does not name the
 "$kite" sweep s.json --output dead.json --resume --quiet || fail "resume after a dead rank"
 same_grid single dead
 echo "ok: a dead rank stops the run (status $status), the checkpoint resumes to the same grid"
+
+# 4. A polar axis: the built-in laws and a polar file, each rank reading the file.
+cp "$src/studies/polar/stall_example.csv" stall.csv
+cat > p.json <<'JSON'
+{"name": "p", "base": {"alpha_asc": 16},
+ "axes": [{"parameter": "polar", "values": [null, "stall.csv"]},
+          {"parameter": "WLOAD", "range": {"from": 40, "to": 110, "count": 15}}]}
+JSON
+"$kite" sweep p.json --output psingle.json --quiet
+"${mpi[@]}" "$kite" sweep p.json --output pmpi.json --threads 1 2> pmpi.err || { cat pmpi.err; fail "mpirun polar sweep"; }
+same_grid psingle pmpi
+grep -q '"polar": "stall.csv"' pmpi.json || fail "the MPI grid does not name the polar file"
+echo "ok: mpirun -n 3 gives the single-process grid of a polar axis"
