@@ -467,6 +467,13 @@ TEST_CASE("A polar axis's faults, and polar where a number belongs, are input er
     CHECK_THAT(o.err, Catch::Contains("opt.json: variables[0].name: polar takes polar files, not numbers"));
     CHECK(lines(o.err) == 1);
     CHECK_FALSE(fs::exists(d / "o.json"));
+    std::ofstream(d / "cont.json") << R"({"variables": [{"name": "WLOAD", "lower": 40, "upper": 100, "start": 60}],)"
+                                      R"( "objective": "cp", "local": {"algorithm": "LN_BOBYQA", "max_evaluations": 4},)"
+                                      R"( "continuation": {"parameter": "polar", "values": ["tables/stall.csv"]}})";
+    const Run c = run_kite("optimize cont.json --output c.json --quiet", d);
+    CHECK(c.status == 2);
+    CHECK_THAT(c.err, Catch::Contains("cont.json: continuation.parameter: polar takes polar files, not numbers"));
+    CHECK_FALSE(fs::exists(d / "c.json"));
     // kite sweep: a bad file exits 2 before any point runs, naming the file, the axis and the index.
     std::ofstream(d / "bad_sweep.json") << R"({"name": "b", "axes": [{"parameter": "WLOAD", "values": [50, 60]},
                                                {"parameter": "polar", "values": [null, "tables/stall.csv", "tables/bad.csv"]}]})";
