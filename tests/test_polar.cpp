@@ -5,7 +5,9 @@
 #include "kite/model.hpp"
 #include "kite/params.hpp"
 #include "kite/polar.hpp"
+#include "kite/shard.hpp"
 #include "kite/simulate.hpp"
+#include "kite/sweep.hpp"
 
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
@@ -346,3 +348,274 @@ TEST_CASE("kite simulate and kite sweep take a polar, and bad polar input exits 
     CHECK_THAT(pr.out, Catch::Contains("[polar table]\n  polar ") && Catch::Contains("a path relative to the file"));
 }
 
+
+// A polar axis: {"parameter": "polar", "values": [FILE or null, ...]} in a sweep study.
+namespace {
+
+kite::Study polar_study(const fs::path& dir, const std::string& axes) {
+    const fs::path path = dir / "study.json";
+    std::ofstream(path) << R"({"name": "pa", "base": {"alpha_asc": 16}, "axes": )" << axes << "}";
+    return kite::load_study(path.string());
+}
+
+// The stalled polar copied to DIR/tables/stall.csv, and the paper's laws as DIR/tables/lin.csv.
+fs::path polar_axis_dir(const std::string& name) {
+    const fs::path d = scratch(name);
+    fs::create_directories(d / "tables");
+    fs::copy_file(kStallPolar, d / "tables" / "stall.csv");
+    Params p;
+    kite::finalize(p);
+    std::ofstream(d / "tables" / "lin.csv") << paper_law_table(p, -60.0, 60.0, 0.5);
+    return d;
+}
+
+std::string grid_text(const kite::Study& s, const std::vector<Params>& pts, const kite::SweepRun& run) {
+    return without_seconds(kite::grid_json(s, pts, run).dump(2));
+}
+
+}  // namespace
+
+TEST_CASE("A polar axis reads each file relative to the study and gives each point its table", "[polar][sweep]") {
+    const fs::path d = polar_axis_dir("polar_axis");
+    const auto s = polar_study(d, R"([{"parameter": "polar", "values": ["tables/stall.csv", null, "tables/lin.csv"]},
+                                      {"parameter": "WLOAD", "values": [40, 60, 80, 100]}])");
+    const auto pts = kite::expand(s);
+    REQUIRE(pts.size() == 12);
+    const auto* axis = s.polar_axis();
+    REQUIRE(axis != nullptr);
+    CHECK(axis->name() == "polar");
+    CHECK(axis->labels == std::vector<nlohmann::ordered_json>{"tables/stall.csv", nullptr, "tables/lin.csv"});
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+        INFO("point " << i);
+        CHECK(pts[i].polar == axis->polars[i / 4]);
+        CHECK(kite::get_user(pts[i], *kite::find_param("WLOAD")) == 40.0 + 20.0 * static_cast<double>(i % 4));
+        CHECK(s.polar_label(i) == axis->labels[i / 4]);
+        CHECK(kite::get_user(pts[i], *kite::find_param("alpha_asc")) == 16.0);
+    }
+    REQUIRE(pts[0].polar != nullptr);
+    CHECK(pts[4].polar == nullptr);  // null: the built-in laws
+    CHECK(fs::equivalent(pts[0].polar->source(), d / "tables" / "stall.csv"));
+    CHECK(pts[8].polar->rows() == 241);
+    // The CSV's columns hold the polar axis in its place; varying() the registry's only.
+    CHECK(s.columns() == std::vector<const kite::ParamInfo*>{nullptr, kite::find_param("WLOAD")});
+    CHECK(s.varying() == std::vector<const kite::ParamInfo*>{kite::find_param("WLOAD")});
+    // Chains run along WLOAD, inside one polar's row, never across files.
+    CHECK(s.chain_length() == 4);
+    CHECK(kite::Chains::of(s).axis == &Params::WLOAD);
+    for (const auto& c : kite::chain_ranges(s)) CHECK(c.begin / 4 == (c.end - 1) / 4);
+    // Innermost, or zipped innermost, the polar axis is not a line to warm-start along.
+    const auto inner = polar_study(d, R"([{"parameter": "WLOAD", "values": [40, 60]},
+                                          {"parameter": "polar", "values": [null, "tables/stall.csv"]}])");
+    CHECK(inner.chain_length() == 1);
+    CHECK(inner.row_length() == 2);
+    const auto zip = polar_study(d, R"([{"zip": [{"parameter": "alpha_asc", "values": [14, 16]},
+                                                 {"parameter": "polar", "values": ["tables/lin.csv", "tables/stall.csv"]}]}])");
+    CHECK(zip.chain_length() == 1);
+    CHECK(kite::expand(zip)[1].polar->rows() == kite::expand(s)[0].polar->rows());
+    // An invalid point names its polar file as the study writes it.
+    const auto bad = polar_study(d, R"([{"parameter": "polar", "values": [null, "tables/stall.csv"]},
+                                        {"parameter": "theta_asc", "values": [30]}])");
+    CHECK_THROWS_WITH(kite::expand(bad), Catch::Contains(R"(point 0 (polar = null, theta_asc = 30))"));
+}
+
+TEST_CASE("A polar axis's faults, and polar where a number belongs, are input errors naming the place", "[polar][sweep]") {
+    const fs::path d = polar_axis_dir("polar_axis_errors");
+    std::ofstream(d / "tables" / "bad.csv") << "alpha_deg,CL,CD\n0,0.1,0.1\n0,0.2,0.1\n";
+    const std::string study = (d / "study.json").string();
+    struct Case {
+        const char* axes;
+        std::vector<std::string> says;
+    };
+    const Case cases[] = {
+        {R"([{"parameter": "polar", "values": [null, "tables/bad.csv"]}])",
+         {study + ": axes[0].values[1]: polar: " + (d / "tables" / "bad.csv").string() +
+          ": line 3: alpha_deg = 0 does not strictly increase"}},
+        {R"([{"parameter": "WLOAD", "values": [50]}, {"parameter": "polar", "values": ["tables/none.csv"]}])",
+         {study + ": axes[1].values[0]: polar: ", "none.csv: cannot open the polar file"}},
+        {R"([{"parameter": "polar", "range": {"from": 1, "to": 2, "count": 2}}])",
+         {study + ": axes[0].range: polar takes polar files, not numbers, so it has no range"}},
+        {R"([{"parameter": "polar", "values": [null, 3]}])",
+         {"axes[0].values[1]: expected a polar file's path (a string) or null", "got number 3"}},
+        {R"([{"parameter": "polar", "values": []}])", {"axes[0].values: the axis is empty"}},
+        {R"([{"parameter": "polar"}])", {"axes[0].values: missing"}},
+        {R"([{"parameter": "polar", "values": "tables/stall.csv"}])", {"axes[0].values: expected a list of polar files"}},
+        {R"([{"parameter": "polar", "values": ["tables/stall.csv", null, "tables/stall.csv"]}])",
+         {"axes[0].values[2]: \"tables/stall.csv\" is values[0] already"}},
+        {R"([{"parameter": "polar", "values": [null]}, {"parameter": "polar", "values": ["tables/stall.csv"]}])",
+         {"axes[1].parameter: parameter polar is already varied"}},
+        {R"([{"zip": [{"parameter": "polar", "values": [null, "tables/stall.csv"]}, {"parameter": "V0", "values": [6]}]}])",
+         {"axes[0].zip[1]", "same length"}},
+        {R"([{"sample": {"design": "sobol", "points": 4, "parameters": [{"parameter": "polar", "from": 0, "to": 1}]}}])",
+         {"axes[0].sample.parameters[0].parameter: polar takes polar files, not numbers, so it cannot be sampled"}},
+    };
+    for (const auto& c : cases) {
+        INFO(c.axes);
+        const std::string e = error_of([&] { polar_study(d, c.axes); });
+        REQUIRE_FALSE(e.empty());
+        for (const auto& s : c.says) CHECK_THAT(e, Catch::Contains(s));
+    }
+    // A link cannot move a file either.
+    std::ofstream(d / "link.json") << R"({"name": "l", "axes": [{"parameter": "AK", "values": [20]}],
+                                          "links": [{"parameter": "polar", "proportional_to": "AK"}]})";
+    CHECK_THAT(error_of([&] { kite::load_study((d / "link.json").string()); }),
+               Catch::Contains("links[0].parameter: polar takes polar files, not numbers, so it cannot be varied here"));
+    // Nor can an optimiser, as a variable: exit status 2, one line, nothing written.
+    std::ofstream(d / "opt.json") << R"({"variables": [{"name": "polar", "lower": 0, "upper": 1, "start": 0}],)"
+                                     R"( "objective": "cp", "local": {"algorithm": "LN_BOBYQA", "max_evaluations": 4}})";
+    const Run o = run_kite("optimize opt.json --output o.json --quiet", d);
+    CHECK(o.status == 2);
+    CHECK_THAT(o.err, Catch::Contains("opt.json: variables[0].name: polar takes polar files, not numbers"));
+    CHECK(lines(o.err) == 1);
+    CHECK_FALSE(fs::exists(d / "o.json"));
+    std::ofstream(d / "cont.json") << R"({"variables": [{"name": "WLOAD", "lower": 40, "upper": 100, "start": 60}],)"
+                                      R"( "objective": "cp", "local": {"algorithm": "LN_BOBYQA", "max_evaluations": 4},)"
+                                      R"( "continuation": {"parameter": "polar", "values": ["tables/stall.csv"]}})";
+    const Run c = run_kite("optimize cont.json --output c.json --quiet", d);
+    CHECK(c.status == 2);
+    CHECK_THAT(c.err, Catch::Contains("cont.json: continuation.parameter: polar takes polar files, not numbers"));
+    CHECK_FALSE(fs::exists(d / "c.json"));
+    // kite sweep: a bad file exits 2 before any point runs, naming the file, the axis and the index.
+    std::ofstream(d / "bad_sweep.json") << R"({"name": "b", "axes": [{"parameter": "WLOAD", "values": [50, 60]},
+                                               {"parameter": "polar", "values": [null, "tables/stall.csv", "tables/bad.csv"]}]})";
+    const Run r = run_kite("sweep bad_sweep.json --output b.json", d);
+    CHECK(r.status == 2);
+    CHECK_THAT(r.err, Catch::Contains("bad_sweep.json: axes[1].values[2]: polar: ") &&
+                          Catch::Contains("bad.csv: line 3: alpha_deg = 0 does not strictly increase"));
+    CHECK(lines(r.err) == 1);
+    CHECK_FALSE(fs::exists(d / "b.json"));
+    CHECK_FALSE(fs::exists(d / "b.json.checkpoint"));
+}
+
+TEST_CASE("A sweep over a polar axis: grid and CSV name the files as written, on any threads, resumed and sharded",
+          "[polar][sweep]") {
+    const fs::path d = polar_axis_dir("polar_axis_sweep");
+    const auto s = polar_study(d, R"([{"parameter": "polar", "values": ["tables/stall.csv", null, "tables/lin.csv"]},
+                                      {"parameter": "WLOAD", "values": [40, 55, 70]}])");
+    const auto pts = kite::expand(s);
+    std::vector<int> warm(pts.size(), -1);
+    kite::SweepOptions one, two;
+    one.threads = 1;
+    two.threads = 2;
+    two.evaluator = [&](const Params& p, kite::Method m, const kite::OrbitSeed* w, kite::OrbitSeed* seed) {
+        const auto i = static_cast<std::size_t>(std::find_if(pts.begin(), pts.end(), [&](const Params& q) {
+                                                    return q.polar == p.polar && q.WLOAD == p.WLOAD;
+                                                }) - pts.begin());
+        warm.at(i) = w != nullptr;
+        return kite::simulate(p, m, nullptr, w, seed);
+    };
+    const auto a = kite::run_sweep(s, pts, one);
+    const auto b = kite::run_sweep(s, pts, two);
+    REQUIRE(b.complete);
+    CHECK(grid_text(s, pts, a) == grid_text(s, pts, b));
+    CHECK(kite::grid_csv(s, pts, a) == kite::grid_csv(s, pts, b));
+    // Each row of loads is one chain from rest; no point starts from another polar's orbit.
+    for (std::size_t i = 0; i < pts.size(); ++i) CHECK(warm[i] == (i % 3 != 0 ? 1 : 0));
+
+    const auto g = kite::grid_json(s, pts, b);
+    const std::string stall = fs::absolute(d / "tables" / "stall.csv").lexically_normal().string();
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+        INFO("point " << i);
+        const auto& p = g["points"][i];
+        REQUIRE(p["status"] == "converged");
+        CHECK(p["polar"] == s.polar_axis()->labels[i / 3]);
+        CHECK(std::next(p.begin()).key() == "polar");  // after "parameters"
+        CHECK(p["parameters"].contains("polar") == (i / 3 != 1));
+    }
+    CHECK(g["points"][0]["parameters"]["polar"] == stall);
+    // The table of Eqs. 5-6 gives the built-in laws' cp; the stalled polar another.
+    for (std::size_t k = 0; k < 3; ++k) {
+        const double builtin = g["points"][3 + k]["metrics"]["cp"].get<double>();
+        CHECK(std::abs(g["points"][6 + k]["metrics"]["cp"].get<double>() - builtin) <= 1e-4 * builtin);
+    }
+    CHECK(g["points"][2]["metrics"]["cp"] != g["points"][5]["metrics"]["cp"]);
+    const std::string csv = kite::grid_csv(s, pts, b);
+    CHECK(csv.rfind("index,polar,WLOAD,status,", 0) == 0);
+    CHECK_THAT(csv, Catch::Contains("\n0,\"tables/stall.csv\",40.0,converged,") &&
+                        Catch::Contains("\n3,,40.0,converged,") && Catch::Contains("\n8,\"tables/lin.csv\",70.0,converged,"));
+
+    // Stopped after 4 points and resumed: the uninterrupted grid.
+    kite::SweepOptions o;
+    o.threads = 2;
+    o.checkpoint = (d / "pa.checkpoint").string();
+    std::atomic<bool> stop{false};
+    o.cancel = &stop;
+    o.progress = [&](std::size_t done, std::size_t) { stop = done >= 4; };
+    const auto part = kite::run_sweep(s, pts, o);
+    REQUIRE_FALSE(part.complete);
+    o.cancel = nullptr;
+    o.progress = {};
+    o.resume = true;
+    const auto rest = kite::run_sweep(s, pts, o);
+    REQUIRE(rest.complete);
+    CHECK(rest.resumed > 0);
+    CHECK(grid_text(s, pts, rest) == grid_text(s, pts, a));
+    CHECK(kite::grid_csv(s, pts, rest) == kite::grid_csv(s, pts, a));
+
+    // Two shards, merged: the same grid; each shard file names its points' polars.
+    std::vector<std::string> files;
+    for (std::size_t k = 1; k <= 2; ++k) {
+        kite::SweepOptions so;
+        so.shard = {k, 2};
+        const auto run = kite::run_sweep(s, pts, so);
+        const auto file = kite::shard_json(s, pts, run, so.shard);
+        for (const auto& p : file["points"]) CHECK(p["polar"] == s.polar_label(p["index"].get<std::size_t>()));
+        files.push_back((d / ("shard" + std::to_string(k) + ".json")).string());
+        std::ofstream(files.back()) << file.dump(2);
+    }
+    const auto merged = kite::merge_shards(s, pts, files);
+    CHECK(grid_text(s, pts, merged) == grid_text(s, pts, a));
+    CHECK(kite::grid_csv(s, pts, merged) == kite::grid_csv(s, pts, a));
+
+    // Without a polar axis a grid's points have no "polar" (the base's file is in the parameters).
+    const auto plain = polar_study(d, R"([{"parameter": "WLOAD", "values": [40]}])");
+    const auto pp = kite::expand(plain);
+    const auto pg = kite::grid_json(plain, pp, kite::run_sweep(plain, pp, {}));
+    CHECK_FALSE(pg["points"][0].contains("polar"));
+    CHECK(kite::grid_csv(plain, pp, kite::run_sweep(plain, pp, {})).rfind("index,WLOAD,status,", 0) == 0);
+}
+
+TEST_CASE("cp_load_compare.json is cp_load_linear.json and cp_load_stall.json in one sweep", "[polar][sweep]") {
+    const std::string dir = std::string(KITE_SOURCE_DIR) + "/studies/polar/";
+    const auto both = kite::load_study(dir + "cp_load_compare.json");
+    const kite::Study one[2] = {kite::load_study(dir + "cp_load_linear.json"), kite::load_study(dir + "cp_load_stall.json")};
+    const auto pb = kite::expand(both);
+    const std::vector<Params> po[2] = {kite::expand(one[0]), kite::expand(one[1])};
+    const std::size_t n = po[0].size();
+    REQUIRE(po[1].size() == n);
+    REQUIRE(pb.size() == 2 * n);
+    CHECK(both.method == one[0].method);
+    CHECK(both.polar_label(0) == nullptr);
+    CHECK(both.polar_label(n) == "stall_example.csv");
+    // The same points (every parameter, the polar's absolute path among them) in the same
+    // warm-start chains, one row per polar.
+    for (std::size_t i = 0; i < 2 * n; ++i)
+        CHECK(kite::to_json(pb[i]) == kite::to_json(po[i / n][i % n]));
+    std::vector<kite::ChainRange> chains = kite::chain_ranges(one[0]);
+    for (const auto& c : kite::chain_ranges(one[1])) chains.push_back({c.begin + n, c.end + n});
+    const auto cb = kite::chain_ranges(both);
+    REQUIRE(cb.size() == chains.size());
+    for (std::size_t k = 0; k < cb.size(); ++k) CHECK((cb[k].begin == chains[k].begin && cb[k].end == chains[k].end));
+
+    // The loads up to 85 N (two chains of each row, every load the stalled polar lifts at
+    // all): the same status and metrics, cp among them, point for point.
+    const std::size_t upto = 2 * kite::kWarmChain;
+    std::vector<nlohmann::ordered_json> rb(2 * n), ro[2] = {std::vector<nlohmann::ordered_json>(n),
+                                                            std::vector<nlohmann::ordered_json>(n)};
+    kite::evaluate_all(
+        pb, both.method, 2, [&](std::size_t i, const kite::BatchItem& r) { rb[i] = kite::result_json(r); },
+        [&](std::size_t i) { return i % n >= upto; }, nullptr, kite::Chains::of(both));
+    for (int k = 0; k < 2; ++k)
+        kite::evaluate_all(
+            po[k], one[k].method, 2, [&](std::size_t i, const kite::BatchItem& r) { ro[k][i] = kite::result_json(r); },
+            [&](std::size_t i) { return i >= upto; }, nullptr, kite::Chains::of(one[k]));
+    std::size_t converged = 0;
+    for (std::size_t i = 0; i < 2 * n; ++i) {
+        if (i % n >= upto) continue;
+        INFO("point " << i << ", WLOAD = " << pb[i].WLOAD << " N");
+        REQUIRE(!rb[i].is_null());
+        CHECK(rb[i] == ro[i / n][i % n]);
+        converged += rb[i]["status"] == "converged";
+    }
+    CHECK(converged >= 2 * upto - 2);
+    CHECK(rb[5]["metrics"]["cp"] != rb[n + 5]["metrics"]["cp"]);  // the polar matters
+}
