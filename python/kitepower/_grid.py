@@ -26,7 +26,8 @@ class Grid:
         (a metric that was not computed is absent).
     varying : list of str
         The parameters that vary between points (axes, then links), the columns of
-        :meth:`to_records` and :meth:`to_pandas` after ``index``.
+        :meth:`to_records` and :meth:`to_pandas` after ``index``. A polar axis is the
+        column ``polar``: the file as the study writes it, empty for the built-in laws.
     study : dict
         The study as the engine read it.
     summary : dict
@@ -89,16 +90,25 @@ class Grid:
 
     def to_records(self):
         """The grid as a NumPy structured array, one record per point, with the columns of
-        the grid's CSV: ``index`` (int), each varying parameter (float), ``status`` (str),
+        the grid's CSV: ``index`` (int), each varying parameter (float; a polar axis's file, str),
+        ``status`` (str),
         every metric (float, NaN when absent) and ``message`` (str, empty when none)."""
         metrics = list(_core.metric_names())
         width = max([len(p["status"]) for p in self.points] + [1])
         mwidth = max([len(p.get("message", "")) for p in self.points] + [1])
-        dtype = ([("index", np.int64)] + [(v, np.float64) for v in self.varying] + [("status", f"U{width}")] +
+        pwidth = max([len(p.get("polar") or "") for p in self.points] + [1])
+
+        def column(v):
+            return (v, f"U{pwidth}") if v == "polar" else (v, np.float64)
+
+        def value(p, v):
+            return (p.get("polar") or "") if v == "polar" else p["parameters"][v]
+
+        dtype = ([("index", np.int64)] + [column(v) for v in self.varying] + [("status", f"U{width}")] +
                  [(m, np.float64) for m in metrics] + [("message", f"U{mwidth}")])
         rows = []
         for p in self.points:
-            rows.append(tuple([p["index"]] + [p["parameters"][v] for v in self.varying] + [p["status"]] +
+            rows.append(tuple([p["index"]] + [value(p, v) for v in self.varying] + [p["status"]] +
                               [p["metrics"].get(m, math.nan) for m in metrics] + [p.get("message", "")]))
         return np.rec.fromrecords(rows, dtype=dtype) if rows else np.recarray((0,), dtype=dtype)
 

@@ -350,8 +350,8 @@ py::tuple sweep(const std::optional<std::string>& text, const std::optional<std:
         csv_file->commit(kite::grid_csv(study, points, run));
         std::remove(so.checkpoint.c_str());
     }
-    std::vector<std::string> varying;
-    for (const auto* info : study.varying()) varying.emplace_back(info->name);
+    std::vector<std::string> varying;  // the CSV's columns: "polar" for a polar axis
+    for (const auto* info : study.columns()) varying.emplace_back(info ? info->name : "polar");
     return py::make_tuple(grid.dump(), indices, varying, points.size(), interrupted,
                           interrupted && output ? so.checkpoint : std::string());
 }

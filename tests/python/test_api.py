@@ -90,6 +90,22 @@ def test_sweep_grid_order_records_and_arrays():
     assert cold[0]["metrics"] == one.metrics and cold[0]["status"] == rec["status"][4] == one.status
 
 
+def test_polar_axis_column():
+    polar = str(SOURCE / "studies" / "polar" / "stall_example.csv")
+    # alpha_asc = 16 deg: at the baseline's 20 deg the stalled kite cannot lift the load.
+    g = kp.sweep({"name": "p", "base": {"alpha_asc": 16},
+                  "axes": [{"parameter": "polar", "values": [None, polar]},
+                           {"parameter": "WLOAD", "values": [60, 70]}]})
+    assert g.varying == ["polar", "WLOAD"]
+    rec = g.to_records()
+    assert rec.dtype.names == tuple(g.columns())
+    assert rec["polar"].tolist() == ["", "", polar, polar]
+    assert rec["WLOAD"].tolist() == [60.0, 70.0, 60.0, 70.0]
+    # Both converge, and the stalled polar lowers cp at these loads.
+    assert (rec["status"] == "converged").all()
+    assert (rec["cp"][2:] < rec["cp"][:2]).all()
+
+
 def test_to_pandas():
     pandas = pytest.importorskip("pandas")
     g = kp.sweep_grid(axes={"V0": [5, 6, 7]})
