@@ -5,6 +5,10 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# A static library's objects compile without waiting for the libraries it links (it links
+# nothing itself), so core/src/simulate.cpp, the longest file, is not alone on the machine
+# while the sweep and optimize layers wait.
+set(CMAKE_OPTIMIZE_DEPENDENCIES ON)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
@@ -21,6 +25,12 @@ option(KITE_WITH_MPI "Build kite sweep with MPI when an MPI library is found" ON
 # libasan preloaded (LD_PRELOAD), and then ASan reports the interpreter's own leaks, so
 # the Python tests run in the normal build only.
 option(KITE_PYTHON "Build the Python package kitepower (needs pybind11-dev, python3-dev, python3-numpy)" ON)
+# The kite program's command files and the test files compile as a few unity sources
+# (CMake's UNITY_BUILD, a handful of files per translation unit): each file instantiates
+# and optimises the same CLI11, nlohmann-json and Catch2 templates, so a batch does that
+# work once for several files (docs/performance.md, "CI's wall time"). OFF compiles each
+# file on its own, which also checks that each includes what it uses.
+option(KITE_UNITY_BUILD "Compile the kite program's and the tests' sources in unity batches" ON)
 # Install directories (bin, lib, include) for the install() rules of each component.
 include(GNUInstallDirs)
 
@@ -56,6 +66,12 @@ add_subdirectory(core)
 add_subdirectory(sweep)
 add_subdirectory(optimize)
 add_subdirectory(studies)
+if(KITE_UNITY_BUILD)
+  # Two batches of the command files, one for each core of a small machine; aep_cmd.cpp
+  # compiles on its own, as its helper fmt() has the name of power_curve_cmd.cpp's.
+  set_target_properties(kite PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)
+  set_source_files_properties(studies/cli/aep_cmd.cpp TARGET_DIRECTORY kite PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+endif()
 if(KITE_PYTHON)
   add_subdirectory(python)
 endif()
@@ -82,6 +98,15 @@ if(KITE_BUILD_TESTS)
   if(KITE_PYTHON)
     add_subdirectory(tests/python)
   endif()
+  # The longest tests start first under `ctest -j` (tests/ctest_costs.cmake): included in
+  # the last test directory, where the tests of the directories before it are defined.
+  if(KITE_PYTHON)
+    set(kite_last_test_dir tests/python)
+  else()
+    set(kite_last_test_dir tests/install)
+  endif()
+  set_property(DIRECTORY ${kite_last_test_dir} APPEND PROPERTY TEST_INCLUDE_FILES
+    ${PROJECT_SOURCE_DIR}/tests/ctest_costs.cmake)
 endif()
 if(KITE_BUILD_FUZZERS)
   add_subdirectory(tests/fuzz)

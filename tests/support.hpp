@@ -17,6 +17,22 @@ namespace kite_test {
 
 namespace fs = std::filesystem;
 
+// True in a build with AddressSanitizer (g++ defines __SANITIZE_ADDRESS__; clang answers
+// __has_feature(address_sanitizer)). The slowest tests take a smaller sample there: the
+// sanitized build checks the code paths, which the smaller sample runs all the same, and
+// the normal build still runs the full sample.
+#if defined(__SANITIZE_ADDRESS__)
+inline constexpr bool kSanitized = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+inline constexpr bool kSanitized = true;
+#else
+inline constexpr bool kSanitized = false;
+#endif
+#else
+inline constexpr bool kSanitized = false;
+#endif
+
 // The message an InputError carries, or "" if none was thrown.
 template <class F>
 std::string error_of(F&& f) {

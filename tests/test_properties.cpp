@@ -1,4 +1,6 @@
 // Invariants over seeded random designs inside the registry's ranges.
+#include "support.hpp"
+
 #include "kite/sweep.hpp"
 
 #include <catch2/catch.hpp>
@@ -39,11 +41,15 @@ kite::Params random_design(std::mt19937_64& rng) {
 
 }  // namespace
 
-TEST_CASE("Invariants over 300 seeded random designs where the march agrees with the orbit method") {
+TEST_CASE("Invariants over 300 seeded random designs (100 under the sanitizers) where the march agrees with the orbit method") {
+    // Under AddressSanitizer each evaluation is several times slower: there the first 100
+    // designs of the same seeded sequence, which run the same code paths in a third of the
+    // time (docs/performance.md, "CI's wall time"); the normal build runs all 300.
+    const std::size_t sample = kite_test::kSanitized ? 100 : 300;
     std::mt19937_64 rng(20261213);
     std::vector<kite::Params> designs;
     int rejected = 0;
-    while (designs.size() < 300) {
+    while (designs.size() < sample) {
         kite::Params p = random_design(rng);
         try {
             kite::finalize(p, "random design");
@@ -107,8 +113,10 @@ TEST_CASE("Invariants over 300 seeded random designs where the march agrees with
     }
     std::string tally;
     for (const auto& [k, v] : counts) tally += k + " " + std::to_string(v) + ", ";
-    WARN("statuses over 300 random designs (" << rejected << " rejected as input errors): " << tally);
-    CHECK(counts["converged"] >= 50);  // the sample reaches real orbits, not only failures
-    CHECK(both >= 50);
+    WARN("statuses over " << sample << " random designs (" << rejected << " rejected as input errors): " << tally);
+    // The sample reaches real orbits, not only failures: at least one design in six.
+    const int sixth = static_cast<int>(sample / 6);
+    CHECK(counts["converged"] >= sixth);
+    CHECK(both >= sixth);
 }
 

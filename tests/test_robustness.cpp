@@ -49,7 +49,12 @@ int wait_status(pid_t pid, bool& signaled, int& sig) {
 int count_lines(const fs::path& p) { return fs::exists(p) ? lines(slurp(p)) : 0; }
 
 // The paper method keeps each point short; the interruption is what is tested here.
-const char* kStudy = R"({"name": "kill", "method": "paper", "axes": [{"parameter": "V0", "values": [5.5, 6, 6.5, 7]},
+// 40 points; 20 under the sanitizers, where each point is several times slower and
+// 20 still leave many points on either side of any interruption.
+const char* kStudy = kSanitized
+    ? R"({"name": "kill", "method": "paper", "axes": [{"parameter": "V0", "values": [5.5, 7]},
+    {"parameter": "WLOAD", "range": {"from": 50, "to": 140, "count": 10}}]})"
+    : R"({"name": "kill", "method": "paper", "axes": [{"parameter": "V0", "values": [5.5, 6, 6.5, 7]},
     {"parameter": "WLOAD", "range": {"from": 50, "to": 140, "count": 10}}]})";
 
 }  // namespace
