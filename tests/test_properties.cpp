@@ -43,8 +43,8 @@ kite::Params random_design(std::mt19937_64& rng) {
 
 TEST_CASE("Invariants over 300 seeded random designs (100 under the sanitizers) where the march agrees with the orbit method") {
     // Under AddressSanitizer each evaluation is several times slower: there the first 100
-    // designs of the same seeded sequence, which run the same code paths in a third of the
-    // time (docs/performance.md, "CI's wall time"); the normal build runs all 300.
+    // designs of the same seeded sequence, which reach every status the 300 reach
+    // (docs/performance.md, "CI's wall time"); the normal build runs all 300.
     const std::size_t sample = kite_test::kSanitized ? 100 : 300;
     std::mt19937_64 rng(20261213);
     std::vector<kite::Params> designs;
