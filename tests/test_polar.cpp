@@ -369,7 +369,7 @@ fs::path polar_axis_dir(const std::string& name) {
     return d;
 }
 
-std::string grid_text(const kite::Study& s, const std::vector<Params>& pts, const kite::SweepRun& run) {
+std::string polar_grid_text(const kite::Study& s, const std::vector<Params>& pts, const kite::SweepRun& run) {
     return without_seconds(kite::grid_json(s, pts, run).dump(2));
 }
 
@@ -506,7 +506,7 @@ TEST_CASE("A sweep over a polar axis: grid and CSV name the files as written, on
     const auto a = kite::run_sweep(s, pts, one);
     const auto b = kite::run_sweep(s, pts, two);
     REQUIRE(b.complete);
-    CHECK(grid_text(s, pts, a) == grid_text(s, pts, b));
+    CHECK(polar_grid_text(s, pts, a) == polar_grid_text(s, pts, b));
     CHECK(kite::grid_csv(s, pts, a) == kite::grid_csv(s, pts, b));
     // Each row of loads is one chain from rest; no point starts from another polar's orbit.
     for (std::size_t i = 0; i < pts.size(); ++i) CHECK(warm[i] == (i % 3 != 0 ? 1 : 0));
@@ -548,7 +548,7 @@ TEST_CASE("A sweep over a polar axis: grid and CSV name the files as written, on
     const auto rest = kite::run_sweep(s, pts, o);
     REQUIRE(rest.complete);
     CHECK(rest.resumed > 0);
-    CHECK(grid_text(s, pts, rest) == grid_text(s, pts, a));
+    CHECK(polar_grid_text(s, pts, rest) == polar_grid_text(s, pts, a));
     CHECK(kite::grid_csv(s, pts, rest) == kite::grid_csv(s, pts, a));
 
     // Two shards, merged: the same grid; each shard file names its points' polars.
@@ -563,7 +563,7 @@ TEST_CASE("A sweep over a polar axis: grid and CSV name the files as written, on
         std::ofstream(files.back()) << file.dump(2);
     }
     const auto merged = kite::merge_shards(s, pts, files);
-    CHECK(grid_text(s, pts, merged) == grid_text(s, pts, a));
+    CHECK(polar_grid_text(s, pts, merged) == polar_grid_text(s, pts, a));
     CHECK(kite::grid_csv(s, pts, merged) == kite::grid_csv(s, pts, a));
 
     // Without a polar axis a grid's points have no "polar" (the base's file is in the parameters).
