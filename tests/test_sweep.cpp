@@ -1,6 +1,7 @@
 // The sweep engine: study files, point order, determinism, checkpoint and resume, failed
 // points, bad study files, and the paper's trends over a small grid.
 #include "support.hpp"
+#include "sweep_support.hpp"
 
 #include "kite/sweep.hpp"
 #include "kite/version.hpp"
@@ -249,17 +250,13 @@ TEST_CASE("Warm starts leave the grid as it is from rest, to the accuracy target
     const char* text = R"({"name": "w", "method": "orbit", "warm_start": %s,
         "axes": [{"parameter": "V0", "values": [5, 6.5]},
                  {"parameter": "WLOAD", "range": {"from": 40, "to": 150, "count": 12}}]})";
-    char warm_text[512], cold_text[512];
-    std::snprintf(warm_text, sizeof warm_text, text, "true");
-    std::snprintf(cold_text, sizeof cold_text, text, "false");
-    const auto warm = study(warm_text), cold = study(cold_text);
-    const auto pts = kite::expand(warm);
-    kite::SweepOptions one, two;
-    one.threads = 1;
-    two.threads = 2;
-    const auto w1 = kite::run_sweep(warm, pts, one);
-    const auto w2 = kite::run_sweep(warm, pts, two);
-    const auto c2 = kite::run_sweep(cold, pts, two);
+    const auto runs = run_warm_and_cold(text, "test.json");
+    const auto& warm = runs.warm;
+    const auto& cold = runs.cold;
+    const auto& pts = runs.points;
+    const auto& w1 = runs.warm1;
+    const auto& w2 = runs.warm2;
+    const auto& c2 = runs.cold2;
     CHECK(grid_text(warm, pts, w1) == grid_text(warm, pts, w2));  // still deterministic
     const Json gw = kite::grid_json(warm, pts, w2), gc = kite::grid_json(cold, pts, c2);
     REQUIRE(gw["points"].size() == gc["points"].size());

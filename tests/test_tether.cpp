@@ -4,6 +4,7 @@
 // sweeps with the larger section, and bad input.
 #include "design_support.hpp"
 #include "support.hpp"
+#include "sweep_support.hpp"
 
 #include "kite/simulate.hpp"
 #include "kite/sweep.hpp"
@@ -239,23 +240,12 @@ TEST_CASE("Warm starts with the elastic tether: its eight-coordinate seed", "[te
 TEST_CASE("A sweep with an elastic tether: warm chains, the same grid on 1 and 2 threads", "[tether]") {
     const char* text = R"({"name": "e", "method": "orbit", "warm_start": %s, "base": {"tether_EA": 3e6},
         "axes": [{"parameter": "WLOAD", "range": {"from": 60, "to": 100, "count": 9}}]})";
-    char warm_text[512], cold_text[512];
-    std::snprintf(warm_text, sizeof warm_text, text, "true");
-    std::snprintf(cold_text, sizeof cold_text, text, "false");
-    const auto warm = kite::parse_study(nlohmann::ordered_json::parse(warm_text), "e.json");
-    const auto cold = kite::parse_study(nlohmann::ordered_json::parse(cold_text), "e.json");
-    const auto pts = kite::expand(warm);
-    kite::SweepOptions one, two;
-    one.threads = 1;
-    two.threads = 2;
-    const auto w1 = kite::run_sweep(warm, pts, one);
-    const auto w2 = kite::run_sweep(warm, pts, two);
-    const auto c2 = kite::run_sweep(cold, pts, two);
-    CHECK(kite_test::without_seconds(kite::grid_json(warm, pts, w1).dump(2)) ==
-          kite_test::without_seconds(kite::grid_json(warm, pts, w2).dump(2)));
-    const auto gw = kite::grid_json(warm, pts, w1), gc = kite::grid_json(cold, pts, c2);
+    const auto r = kite_test::run_warm_and_cold(text, "e.json");
+    const auto gw = kite::grid_json(r.warm, r.points, r.warm1), gc = kite::grid_json(r.cold, r.points, r.cold2);
+    CHECK(kite_test::without_seconds(gw.dump(2)) ==
+          kite_test::without_seconds(kite::grid_json(r.warm, r.points, r.warm2).dump(2)));
     std::vector<double> ratios;  // warm over cold, at the points a chain seeds
-    for (std::size_t i = 0; i < pts.size(); ++i) {
+    for (std::size_t i = 0; i < r.points.size(); ++i) {
         const auto& a = gw["points"][i];
         const auto& b = gc["points"][i];
         INFO("point " << i);
