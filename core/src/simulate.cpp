@@ -73,7 +73,7 @@ bool OrbitSeed::valid() const {
 
 std::vector<double> OrbitSeed::to_array() const {
     const auto n = static_cast<std::size_t>(dim);
-    std::vector<double> a(size_for(dim));
+    std::vector<double> a(dim == kDim ? kSize : kElasticSize);
     std::copy_n(z.begin(), n, a.begin());
     a[n] = period;
     std::copy_n(jacobian.begin(), n * n, a.begin() + static_cast<std::ptrdiff_t>(n) + 1);
@@ -416,8 +416,8 @@ using ElasticSystem = KiteSystemT<SteadyWind, ElasticTether>;
 // this is close to the elastic orbit, and it spares the start-up transient from rest,
 // whose axial oscillation of the line can throw the arm past its limits. An empty seed
 // where the rigid tether has no orbit. `rhs` and `simulated` get the rigid solve's cost.
-OrbitSeed elastic_seed_from_rigid(const Params& p, const OrbitSeed* rigid_warm, double& rhs, double& simulated) {
-    Params rigid = p;
+OrbitSeed elastic_seed_from_rigid(const Model& elastic, const OrbitSeed* rigid_warm, double& rhs, double& simulated) {
+    Params rigid = elastic.p;
     rigid.tether_EA = 0.0;
     OrbitSeed seed;
     const Result r = simulate(rigid, Method::orbit, nullptr, rigid_warm, &seed);
@@ -428,11 +428,10 @@ OrbitSeed elastic_seed_from_rigid(const Params& p, const OrbitSeed* rigid_warm, 
     const KiteSystem sys(m);
     Dopri5<KiteSystem> in(sys);
     in.place(to_section(seed.z));
-    const Model me(p);
     OrbitSeed out;
     out.dim = OrbitSeed::kElasticDim;
     std::copy_n(seed.z.begin(), OrbitSeed::kDim, out.z.begin());
-    out.z[OrbitSeed::kDim] = std::max(in.a.Ft, 0.0) / me.line_k;
+    out.z[OrbitSeed::kDim] = std::max(in.a.Ft, 0.0) / elastic.line_k;
     out.z[OrbitSeed::kDim + 1] = 0.0;
     out.period = seed.period;
     return out;
@@ -471,7 +470,7 @@ Result simulate(const Params& p, Method method, std::vector<TraceRow>* trace, co
         OrbitSeed from_rigid;
         double rigid_rhs = 0.0, rigid_s = 0.0;
         if (!fit && method == Method::orbit && dopri5) {
-            from_rigid = elastic_seed_from_rigid(p, warm && warm->dim == OrbitSeed::kDim ? warm : nullptr, rigid_rhs,
+            from_rigid = elastic_seed_from_rigid(m, warm && warm->dim == OrbitSeed::kDim ? warm : nullptr, rigid_rhs,
                                                  rigid_s);
             if (from_rigid.valid()) fit = &from_rigid;
         }

@@ -129,11 +129,8 @@ struct OrbitSeed {
     // (docs/methods.md, "Warm starts and OrbitSeed"). Not part of to_array: a stored seed is a found orbit.
     double predicted_error = -1.0;
 
-    // The number of doubles to_array gives for a seed of `dim` coordinates: the section
-    // point, the period and the Jacobian (43 for the rigid tether, 73 for the elastic one).
-    static constexpr std::size_t size_for(int n) {
-        return static_cast<std::size_t>(n) + 1 + static_cast<std::size_t>(n) * static_cast<std::size_t>(n);
-    }
+    // The number of doubles to_array gives: the section point, the period and the
+    // Jacobian (43 for the rigid tether, 73 for the elastic one).
     static constexpr std::size_t kSize = kDim + 1 + kDim * kDim;
     static constexpr std::size_t kElasticSize = kElasticDim + 1 + kElasticDim * kElasticDim;
     bool valid() const;
